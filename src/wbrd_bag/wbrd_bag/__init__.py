@@ -1,0 +1,1 @@
+"""WBRD recording: MCAP recorder (rosbag2 layout), player, reports."""

@@ -1,0 +1,251 @@
+"""Reading the ROS parameter files in ``config/`` without rclpy.
+
+The files are ordinary ROS 2 ``--params-file`` YAML: a ``/**`` section for facts every
+node shares (``robot.yaml``) and one section per node name. Pure modules and tests read
+them here; nodes receive the same values as declared ROS parameters (``wbrd_common.ros``).
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, Iterable, Mapping, Optional, Sequence
+
+import numpy as np
+import yaml
+
+from . import contract
+
+
+class ConfigError(ValueError):
+    """A parameter file or value is missing or out of range (message names which)."""
+
+
+def config_dir() -> Path:
+    """Where the parameter files live.
+
+    ``$WBRD_CONFIG_DIR`` if set; else the repository's ``config/`` (source checkout, editable
+    or symlink install); else ``share/wbrd_common/config`` of an installed workspace.
+    """
+    env = os.environ.get("WBRD_CONFIG_DIR")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        if (parent / "config" / "robot.yaml").is_file() and (parent / "src").is_dir():
+            return parent / "config"
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory("wbrd_common")) / "config"
+    except Exception as exc:  # pragma: no cover - depends on the install
+        raise ConfigError("cannot find config/: set WBRD_CONFIG_DIR") from exc
+
+
+def _merge(dst: Dict[str, Any], src: Mapping[str, Any]) -> Dict[str, Any]:
+    for key, val in src.items():
+        if isinstance(val, Mapping) and isinstance(dst.get(key), dict):
+            _merge(dst[key], val)
+        else:
+            dst[key] = dict(val) if isinstance(val, Mapping) else val
+    return dst
+
+
+def _section_matches(key: str, node_name: str) -> bool:
+    key = key.strip("/")
+    return key in ("**", node_name) or key.endswith("/" + node_name) or key == "**/" + node_name
+
+
+def load_param_file(path: os.PathLike | str, node_name: str) -> Dict[str, Any]:
+    """Nested parameters of ``node_name`` in one file (``/**`` first, then the node's)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"parameter file not found: {path}")
+    with open(path) as fh:
+        doc = yaml.safe_load(fh) or {}
+    if not isinstance(doc, Mapping):
+        raise ConfigError(f"{path}: top level must be a mapping of node names")
+    out: Dict[str, Any] = {}
+    keys = sorted(doc, key=lambda k: 0 if str(k).strip("/") == "**" else 1)
+    for key in keys:
+        if _section_matches(str(key), node_name):
+            sec = doc[key]
+            if not isinstance(sec, Mapping) or "ros__parameters" not in sec:
+                raise ConfigError(f"{path}: section {key!r} has no ros__parameters")
+            _merge(out, sec["ros__parameters"] or {})
+    return out
+
+
+def load_node_params(node_name: str, extra_files: Iterable[os.PathLike | str] = (),
+                     cfg_dir: Optional[Path] = None) -> Dict[str, Any]:
+    """robot.yaml + the node's own file + extra files (later files win)."""
+    cfg_dir = Path(cfg_dir) if cfg_dir else config_dir()
+    files = [cfg_dir / "robot.yaml"]
+    own = contract.NODE_CONFIG.get(node_name)
+    if own:
+        files.append(cfg_dir / own)
+    files.extend(Path(f) for f in extra_files)
+    out: Dict[str, Any] = {}
+    for f in files:
+        _merge(out, load_param_file(f, node_name))
+    return out
+
+
+def flatten(params: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
+    """{'robot': {'link_lengths': [...]}} -> {'robot.link_lengths': [...]} (ROS names)."""
+    out: Dict[str, Any] = {}
+    for key, val in params.items():
+        name = f"{prefix}{key}"
+        if isinstance(val, Mapping):
+            out.update(flatten(val, name + "."))
+        else:
+            out[name] = val
+    return out
+
+
+def unflatten(flat: Mapping[str, Any]) -> Dict[str, Any]:
+    out: Dict[str, Any] = {}
+    for name, val in flat.items():
+        cur = out
+        parts = name.split(".")
+        for p in parts[:-1]:
+            cur = cur.setdefault(p, {})
+        cur[parts[-1]] = val
+    return out
+
+
+def _vec(params: Mapping[str, Any], key: str, n: int) -> np.ndarray:
+    try:
+        v = np.asarray(params[key], dtype=float)
+    except KeyError as exc:
+        raise ConfigError(f"missing parameter {key}") from exc
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
+        raise ConfigError(f"{key} must be {n} finite numbers, got {params[key]!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """DC gear motor + driver, SI (see config/robot.yaml ``motor``)."""
+
+    supply_voltage: float
+    resistance: float
+    torque_constant: float
+    back_emf_constant: float
+    gear_ratio: float
+    gear_efficiency: float
+    rotor_inertia: float
+    current_limit: float
+    coulomb_friction: float
+    viscous_friction: float
+    duty_max: int
+
+    @classmethod
+    def from_params(cls, p: Mapping[str, Any]) -> "MotorParams":
+        try:
+            m = cls(**{f: p[f] for f in cls.__dataclass_fields__})
+        except KeyError as exc:
+            raise ConfigError(f"missing motor parameter {exc.args[0]}") from exc
+        for f in cls.__dataclass_fields__:
+            if f in ("coulomb_friction", "viscous_friction"):
+                if getattr(m, f) < 0:
+                    raise ConfigError(f"motor.{f} must be >= 0")
+            elif not getattr(m, f) > 0:
+                raise ConfigError(f"motor.{f} must be > 0")
+        return m
+
+    @property
+    def stall_torque(self) -> float:
+        """Output torque at zero speed and full duty, with the driver's current limit."""
+        i = min(self.supply_voltage / self.resistance, self.current_limit)
+        return self.gear_efficiency * self.gear_ratio * self.torque_constant * i
+
+    @property
+    def reflected_inertia(self) -> float:
+        return self.rotor_inertia * self.gear_ratio ** 2
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Robot facts from config/robot.yaml in SI units (angles in rad)."""
+
+    joint_names: tuple
+    link_lengths: np.ndarray
+    link_masses: np.ndarray
+    link_width: float
+    link_height: float
+    cup_height: float
+    cup_radius: float
+    lower: np.ndarray
+    upper: np.ndarray
+    margin: float
+    motor: MotorParams
+    control_period: float
+    physics_rate: float
+    marker_colours: tuple
+    marker_radius: float
+    marker_rgb: Dict[str, tuple]
+
+    @classmethod
+    def from_params(cls, params: Mapping[str, Any]) -> "RobotConfig":
+        r = params.get("robot")
+        if not isinstance(r, Mapping):
+            raise ConfigError("missing 'robot' parameters (config/robot.yaml)")
+        names = tuple(r.get("joint_names", ()))
+        if names != contract.JOINT_NAMES:
+            raise ConfigError(f"robot.joint_names must be {list(contract.JOINT_NAMES)}")
+        n = contract.N_JOINTS
+        lengths = _vec(r, "link_lengths", n + 1)
+        masses = _vec(r, "link_masses", n + 1)
+        lower = np.deg2rad(_vec(r, "joint_lower_deg", n))
+        upper = np.deg2rad(_vec(r, "joint_upper_deg", n))
+        if np.any(lengths <= 0) or np.any(masses <= 0):
+            raise ConfigError("link lengths and masses must be > 0")
+        if np.any(lower >= upper):
+            raise ConfigError("joint_lower_deg must be below joint_upper_deg")
+        m = params.get("markers", {})
+        colours = tuple(m.get("colours", ()))
+        if len(colours) != n + 2:
+            raise ConfigError(f"markers.colours must list {n + 2} colours (rear tip, joints, front tip)")
+        if colours == colours[::-1]:
+            raise ConfigError("markers.colours must not read the same from both ends")
+        rgb = {}
+        for c in set(colours):
+            key = f"rgb_{c}"
+            if key not in m:
+                raise ConfigError(f"markers.{key} missing")
+            rgb[c] = tuple(float(x) for x in m[key])
+        rates = params.get("rates", {})
+        return cls(
+            joint_names=names, link_lengths=lengths, link_masses=masses,
+            link_width=float(r["link_width"]), link_height=float(r["link_height"]),
+            cup_height=float(r["cup_height"]), cup_radius=float(r["cup_radius"]),
+            lower=lower, upper=upper, margin=math.radians(float(r.get("joint_margin_deg", 0.0))),
+            motor=MotorParams.from_params(params.get("motor", {})),
+            control_period=float(rates.get("control_period", 0.05)),
+            physics_rate=float(rates.get("physics_rate", 1000.0)),
+            marker_colours=colours, marker_radius=float(m.get("radius", 0.01)),
+            marker_rgb=rgb,
+        )
+
+    @property
+    def total_length(self) -> float:
+        return float(self.link_lengths.sum())
+
+    @property
+    def total_mass(self) -> float:
+        return float(self.link_masses.sum())
+
+
+def load_robot(cfg_dir: Optional[Path] = None) -> RobotConfig:
+    """The robot facts every package shares."""
+    cfg_dir = Path(cfg_dir) if cfg_dir else config_dir()
+    return RobotConfig.from_params(load_param_file(cfg_dir / "robot.yaml", "any"))
+
+
+def as_array(values: Sequence[float], n: int = contract.N_JOINTS, name: str = "value") -> np.ndarray:
+    v = np.asarray(values, dtype=float)
+    if v.shape != (n,):
+        raise ConfigError(f"{name} must have {n} entries, got {len(v)}")
+    return v

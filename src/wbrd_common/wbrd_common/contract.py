@@ -1,0 +1,151 @@
+"""The WBRD interface contract: topic names, types, QoS, joint numbering, units, validity.
+
+Pure data, no rclpy: every node, the recorder and the tests read this module, so the
+controller, the twin, the vision node and the bridge agree before they meet.
+
+Conventions (also written in ``config/robot.yaml`` and the README):
+
+* All topics are *relative* names; the graph script runs every node in one namespace
+  (:data:`NAMESPACE`). ``/diagnostics`` and ``/clock`` are absolute, as in ROS 2.
+* **Body numbering**: ``joint_1 .. joint_5`` from the rear end to the front end on every
+  topic, whichever pump holds. The controller converts to the anchored numbering of the
+  paper (Table 1: theta_{1,i} <-> theta_{2,6-i}) internally, never on a topic.
+* **Sign**: a positive joint angle is a positive rotation of link i+1 relative to link i
+  about the URDF joint axis (+y, the robot's left), i.e. the next link pitches down. A
+  positive duty drives the angle positive. The vision node reads the same sign.
+* **Units**: rad, rad/s, s, N, m. The command's ``effort`` is the signed applied PWM duty
+  in [-255, 255] (sign = direction bit of Algorithm 2).
+* **Validity**: NaN in ``JointState.position`` is the only invalid marker.
+* The robot walks toward +x.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Tuple
+
+NAMESPACE = "/wbrd"
+N_JOINTS = 5
+JOINT_NAMES: Tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, N_JOINTS + 1))
+DUTY_MAX = 255
+PUMP_REAR, PUMP_FRONT = 0, 1  # index into the pumps / contact arrays
+
+# Modes published on `mode` (std_msgs/String, transient local).
+MODES = ("idle", "a", "b", "switching", "safe_stop")
+
+# `contact` layout (std_msgs/Float64MultiArray): on-floor flags 1.0/0.0 (NaN = unknown),
+# then the normal forces in N (NaN where not measured, e.g. the board's vacuum telemetry).
+CONTACT_LAYOUT = ("rear_on_floor", "front_on_floor", "rear_force", "front_force")
+# `pumps` layout (std_msgs/UInt8MultiArray): 1 = holding (vacuum on), 0 = released.
+PUMPS_LAYOUT = ("rear", "front")
+
+
+@dataclass(frozen=True)
+class QoSSpec:
+    """A QoS profile as plain data (converted to rclpy by ``wbrd_common.ros.qos``)."""
+
+    reliability: str = "reliable"   # reliable | best_effort
+    durability: str = "volatile"    # volatile | transient_local
+    depth: int = 10
+
+
+SENSOR = QoSSpec("reliable", "volatile", 10)   # lock-step needs every sample: reliable
+IMAGE = QoSSpec("reliable", "volatile", 2)
+LATCHED = QoSSpec("reliable", "transient_local", 1)
+CLOCK = QoSSpec("reliable", "volatile", 1)
+
+
+@dataclass(frozen=True)
+class Topic:
+    name: str
+    type: str          # "pkg/msg/Type"
+    qos: QoSSpec
+    meaning: str
+
+
+TOPICS: Dict[str, Topic] = {t.name: t for t in (
+    Topic("camera/image_raw", "sensor_msgs/msg/Image", IMAGE,
+          "camera or twin frames (rgb8), stamped at capture"),
+    Topic("joint_states", "sensor_msgs/msg/JointState", SENSOR,
+          "measured joint angles joint_1..joint_5 rear to front, rad, NaN = invalid, "
+          "stamp = capture time"),
+    Topic("command", "sensor_msgs/msg/JointState", SENSOR,
+          "effort = signed applied PWM duty in [-255, 255] per joint; "
+          "stamp = the measurement it answers"),
+    Topic("pumps", "std_msgs/msg/UInt8MultiArray", SENSOR,
+          "[rear, front], 1 = holding; one message so a switch is atomic"),
+    Topic("mode", "std_msgs/msg/String", LATCHED,
+          "idle | a | b | switching | safe_stop"),
+    Topic("reference", "sensor_msgs/msg/JointState", SENSOR,
+          "x* (position), x_b* (velocity), h* (effort), body numbering"),
+    Topic("estimate", "sensor_msgs/msg/JointState", SENSOR,
+          "xhat_a (position), xhat_b (velocity), rhohat_0 (effort), body numbering"),
+    Topic("contact", "std_msgs/msg/Float64MultiArray", SENSOR,
+          "[rear_on_floor, front_on_floor, rear_force N, front_force N], NaN = unknown"),
+    Topic("sim/joint_states", "sensor_msgs/msg/JointState", SENSOR,
+          "twin ground truth: position, velocity, effort = joint torque N m"),
+    Topic("sim/advance", "std_msgs/msg/Float64", SENSOR,
+          "twin: distance the robot advanced toward +x since reset, m"),
+    Topic("camera/overlay", "sensor_msgs/msg/Image", IMAGE,
+          "optional vision overlay (markers, chain, angles)"),
+    Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", QoSSpec(), "health"),
+    Topic("/clock", "rosgraph_msgs/msg/Clock", CLOCK, "sim time from the twin"),
+)}
+
+# Which node publishes / subscribes what (node names = config keys = executable names).
+# "optional" topics may be absent depending on parameters (e.g. the overlay).
+NODE_IO: Dict[str, Dict[str, Tuple[str, ...]]] = {
+    "wbrd_controller": {
+        "pub": ("command", "pumps", "mode", "reference", "estimate", "/diagnostics"),
+        "sub": ("joint_states", "contact"),
+    },
+    "wbrd_sim": {
+        "pub": ("camera/image_raw", "joint_states", "sim/joint_states", "sim/advance",
+                "contact", "/clock", "/diagnostics"),
+        "sub": ("command", "pumps"),
+        "optional": ("camera/image_raw", "joint_states"),  # one of the two, by `measurement`
+    },
+    "wbrd_camera": {
+        "pub": ("joint_states", "camera/overlay", "/diagnostics"),
+        "sub": ("camera/image_raw",),
+        "optional": ("camera/overlay", "camera/image_raw"),
+    },
+    "wbrd_bridge": {
+        "pub": ("contact", "/diagnostics"),
+        "sub": ("command", "pumps"),
+    },
+    "wbrd_recorder": {
+        "pub": ("/diagnostics",),
+        "sub": (),
+    },
+}
+
+# Executables per package (unique across packages; names say what they start).
+EXECUTABLES: Dict[str, Tuple[str, ...]] = {
+    "wbrd_control": ("wbrd_controller",),
+    "wbrd_sim": ("wbrd_sim",),
+    "wbrd_vision": ("wbrd_camera",),
+    "wbrd_bridge": ("wbrd_bridge",),
+    "wbrd_bag": ("wbrd_recorder",),
+}
+
+# The node each executable starts, and the config file holding its section.
+NODE_CONFIG: Dict[str, str] = {
+    "wbrd_controller": "control.yaml",
+    "wbrd_sim": "sim.yaml",
+    "wbrd_camera": "vision.yaml",
+    "wbrd_bridge": "bridge.yaml",
+    "wbrd_recorder": "recorder.yaml",
+}
+
+
+def reverse_numbering(values, flip_sign: bool = True):
+    """Body numbering <-> the numbering anchored at the front end (mode b).
+
+    Reverses the joint order and, for angles and rates, flips the sign: the rotation of
+    link i relative to link i+1 is minus that of link i+1 relative to link i. Works on the
+    last axis of an array; applying it twice is the identity.
+    """
+    import numpy as np
+
+    v = np.asarray(values, dtype=float)[..., ::-1]
+    return -v if flip_sign else v.copy()

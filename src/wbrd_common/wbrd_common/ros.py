@@ -1,0 +1,173 @@
+"""Thin rclpy helpers shared by every WBRD node (QoS, messages, parameters, diagnostics,
+process life cycle). Algorithms never import this module; nodes do.
+"""
+from __future__ import annotations
+
+import math
+import signal
+from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence
+
+import numpy as np
+import rclpy
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from . import config as cfg
+from . import contract
+
+_REL = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
+_DUR = {"volatile": DurabilityPolicy.VOLATILE, "transient_local": DurabilityPolicy.TRANSIENT_LOCAL}
+
+
+def qos(topic: str) -> QoSProfile:
+    """The contract's QoS profile for a topic name (see wbrd_common.contract.TOPICS)."""
+    spec = contract.TOPICS[topic].qos
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=spec.depth,
+                      reliability=_REL[spec.reliability], durability=_DUR[spec.durability])
+
+
+def msg_type(topic: str):
+    """The message class of a contract topic."""
+    pkg, _, name = contract.TOPICS[topic].type.split("/")
+    mod = __import__(f"{pkg}.msg", fromlist=[name])
+    return getattr(mod, name)
+
+
+def create_pub(node, topic: str):
+    return node.create_publisher(msg_type(topic), topic, qos(topic))
+
+
+def create_sub(node, topic: str, callback: Callable, raw: bool = False):
+    return node.create_subscription(msg_type(topic), topic, callback, qos(topic), raw=raw)
+
+
+# ---------------------------------------------------------------- JointState helpers
+def joint_state(stamp, position=None, velocity=None, effort=None):
+    """A JointState in body numbering (joint_1..joint_5); None fields stay empty."""
+    from sensor_msgs.msg import JointState
+
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(contract.JOINT_NAMES)
+    if position is not None:
+        msg.position = [float(x) for x in position]
+    if velocity is not None:
+        msg.velocity = [float(x) for x in velocity]
+    if effort is not None:
+        msg.effort = [float(x) for x in effort]
+    return msg
+
+
+class ContractError(ValueError):
+    """A message that breaks the interface contract."""
+
+
+def joint_arrays(msg, field: str = "position") -> np.ndarray:
+    """One field of a JointState as an array in body numbering; NaN = invalid/missing.
+
+    Reorders by name, so publishers may list joints in any order; unknown or missing
+    names are a ContractError (a clear error, not a silent mix-up).
+    """
+    values = list(getattr(msg, field))
+    names = list(msg.name)
+    out = np.full(contract.N_JOINTS, np.nan)
+    if not values:
+        return out
+    if len(names) != len(values):
+        raise ContractError(f"JointState has {len(names)} names but {len(values)} {field} values")
+    for n, v in zip(names, values):
+        try:
+            out[contract.JOINT_NAMES.index(n)] = v
+        except ValueError:
+            raise ContractError(f"unknown joint name {n!r}; expected {contract.JOINT_NAMES}") from None
+    return out
+
+
+def stamp_to_sec(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def sec_to_stamp(t: float):
+    from builtin_interfaces.msg import Time
+
+    sec = math.floor(t)
+    return Time(sec=int(sec), nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+
+
+# ---------------------------------------------------------------- parameters
+def declare_params(node, defaults: Optional[Mapping[str, Any]] = None) -> Dict[str, Any]:
+    """Declare every parameter of this node's config files and return them nested.
+
+    The defaults are read from ``config/robot.yaml`` and the node's own file (keyed by
+    node name), so a node started without ``--params-file`` still has the project's
+    values; ``--params-file`` / ``-p`` overrides win as usual in ROS 2.
+    """
+    if defaults is None:
+        defaults = cfg.load_node_params(node.get_name())
+    flat = cfg.flatten(defaults)
+    for name, value in flat.items():
+        if node.has_parameter(name):
+            continue
+        if isinstance(value, list) and not value:
+            node.declare_parameter(name, Parameter.Type.STRING_ARRAY)
+        else:
+            node.declare_parameter(name, value)
+    return get_params(node, flat.keys())
+
+
+def get_params(node, names: Iterable[str]) -> Dict[str, Any]:
+    out = {}
+    for name in names:
+        out[name] = node.get_parameter(name).value
+    return cfg.unflatten(out)
+
+
+# ---------------------------------------------------------------- diagnostics
+def diagnostic_array(node, level: int, message: str, values: Mapping[str, Any], hw_id: str = ""):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    arr = DiagnosticArray()
+    arr.header.stamp = node.get_clock().now().to_msg()
+    st = DiagnosticStatus()
+    st.level = bytes([level]) if isinstance(level, int) else level
+    st.name = f"{node.get_namespace().rstrip('/')}/{node.get_name()}"
+    st.message = message
+    st.hardware_id = hw_id
+    st.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
+    arr.status = [st]
+    return arr
+
+
+# ---------------------------------------------------------------- life cycle
+def spin_node(node_factory: Callable[[], Any], args: Optional[Sequence[str]] = None,
+              executor_factory: Optional[Callable[[], Any]] = None) -> int:
+    """Init, build the node, spin until SIGINT/SIGTERM, shut down cleanly; exit code.
+
+    (``with rclpy.init():`` does not work on Jazzy, hence try/finally.)
+    """
+    rclpy.init(args=args)
+    # SIGTERM from the graph script: leave spin like Ctrl-C does.
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    node = None
+    code = 0
+    try:
+        node = node_factory()
+        executor = executor_factory() if executor_factory else rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except cfg.ConfigError as exc:
+        print(f"[{getattr(node, 'get_name', lambda: 'wbrd')()}] configuration error: {exc}", flush=True)
+        code = 2
+    finally:
+        if node is not None:
+            try:
+                close = getattr(node, "close", None)
+                if close:
+                    close()
+                node.destroy_node()
+            except Exception:  # pragma: no cover - best effort at shutdown
+                pass
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,1 @@
+"""WBRD pybullet twin: plant, pumps, contact sensing, DC motors, marker camera, lock-step sim node."""
