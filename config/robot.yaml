@@ -53,7 +53,7 @@
       # differs from the one read from the rear, so the order (and the walking direction)
       # follows from the image alone.
       colours: [orange, green, magenta, green, magenta, green, blue]
-      radius: 0.012              # m, disc on the camera-facing side of the links
+      radius: 0.015              # m, disc on the camera-facing side of the links
       # Render colours (RGB 0..1) for the twin; the vision thresholds live in vision.yaml.
       rgb_orange: [1.0, 0.5, 0.0]
       rgb_green: [0.0, 0.8, 0.1]

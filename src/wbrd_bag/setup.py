@@ -22,7 +22,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'wbrd_recorder = wbrd_bag.recorder_node:main'
+            'wbrd_recorder = wbrd_bag.recorder_node:main',
+            'wbrd_player = wbrd_bag.player_node:main',
+            'wbrd_report = wbrd_bag.report:main'
         ],
     },
 )

@@ -1,12 +1,96 @@
-"""wbrd_recorder: minimal node (declares its parameters, publishes /diagnostics).
+"""wbrd_recorder: records every topic of the graph to a rosbag2-compatible MCAP bag.
 
-Replaced by the real node in its package's issue.
+Subscribes (serialized, no deserialisation cost) to every contract topic from the start,
+and to any other topic that appears on the graph (like ``ros2 bag record -a``). Flushes
+the MCAP chunk every ``flush_period`` s, so a killed recorder keeps what it had; on
+SIGINT/SIGTERM it writes the summary, the ``rosbag2`` metadata record and metadata.yaml.
 """
-from wbrd_common.minimal_node import main_for
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+from wbrd_common import contract
+from wbrd_common import ros as wros
+
+from .bag_writer import BagWriter, qos_yaml
+
+IGNORED = {"/rosout", "/parameter_events"}
+
+
+def _import_type(type_name: str):
+    pkg, kind, name = type_name.split("/")
+    return getattr(__import__(f"{pkg}.{kind}", fromlist=[name]), name)
+
+
+class Recorder(Node):
+    def __init__(self):
+        super().__init__("wbrd_recorder")
+        p = wros.declare_params(self)
+        self.declare_parameter("bag_name", "")
+        out = Path(p.get("output_dir", "bags/runs"))
+        name = self.get_parameter("bag_name").value or time.strftime(
+            f"wbrd_%Y%m%d_%H%M%S_d{os.environ.get('ROS_DOMAIN_ID', '0')}")
+        self.bag = BagWriter(out / name, flush_period=float(p.get("flush_period", 1.0)))
+        self._subs = {}
+        for t in contract.TOPICS.values():
+            self._subscribe(self.resolve_topic_name(t.name), t.type, t.qos.reliability,
+                            t.qos.durability, t.qos.depth)
+        self.create_timer(float(p.get("discovery_period", 1.0)), self._discover)
+        self._diag = wros.create_pub(self, "/diagnostics")
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.get_logger().info(f"recording to {self.bag.folder}")
+
+    def _subscribe(self, topic: str, type_name: str, reliability: str, durability: str, depth: int):
+        if topic in self._subs or topic in IGNORED:
+            return
+        try:
+            cls = _import_type(type_name)
+        except (ImportError, AttributeError, ValueError):
+            self.get_logger().warning(f"cannot record {topic}: unknown type {type_name}")
+            self._subs[topic] = None
+            return
+        q = QoSProfile(depth=max(depth, 10))
+        q.reliability = wros._REL[reliability]
+        q.durability = wros._DUR[durability]
+        self.bag.add_topic(topic, type_name, qos_yaml(reliability, durability, depth))
+
+        def cb(data, info, topic=topic):
+            recv = info.get("received_timestamp") or time.time_ns()
+            self.bag.write(topic, data, recv, info.get("source_timestamp") or recv)
+
+        self._subs[topic] = self.create_subscription(cls, topic, cb, q, raw=True)
+
+    def _discover(self):
+        for topic, types in self.get_topic_names_and_types():
+            if topic not in self._subs and topic not in IGNORED and types:
+                pubs = self.get_publishers_info_by_topic(topic)
+                if not pubs or all(i.node_name == self.get_name() for i in pubs):
+                    continue
+                q = pubs[0].qos_profile
+                rel = "best_effort" if q.reliability == wros._REL["best_effort"] else "reliable"
+                dur = "transient_local" if q.durability == wros._DUR["transient_local"] else "volatile"
+                self._subscribe(topic, types[0], rel, dur, 10)
+                self.get_logger().info(f"recording discovered topic {topic} [{types[0]}]")
+
+    def _publish_diagnostics(self):
+        self._diag.publish(wros.diagnostic_array(
+            self, DiagnosticStatus.OK, "recording",
+            {"bag": str(self.bag.folder), "messages": self.bag.message_count,
+             "topics": sum(1 for s in self._subs.values() if s is not None)}))
+
+    def close(self):
+        self.bag.close()
+        self.get_logger().info(f"closed {self.bag.folder} ({self.bag.message_count} messages)")
 
 
 def main(args=None):
-    raise SystemExit(main_for("wbrd_recorder", args=args))
+    raise SystemExit(wros.spin_node(Recorder, args=args))
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ class MinimalNode(Node):
         self.received = 0
         self._diag = wros.create_pub(self, "/diagnostics")
         self.create_timer(1.0, self._publish_diagnostics)
+        wros.warn_unknown_overrides(self)
         self.get_logger().info(f"{name}: minimal node up ({len(self.params)} parameter groups)")
 
     def _on_msg(self, _msg) -> None:

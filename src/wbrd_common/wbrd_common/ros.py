@@ -9,6 +9,7 @@ from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -111,8 +112,22 @@ def declare_params(node, defaults: Optional[Mapping[str, Any]] = None) -> Dict[s
         if isinstance(value, list) and not value:
             node.declare_parameter(name, Parameter.Type.STRING_ARRAY)
         else:
-            node.declare_parameter(name, value)
+            try:
+                node.declare_parameter(name, value)
+            except InvalidParameterTypeException as exc:
+                raise cfg.ConfigError(f"parameter {name}: {exc} (config default {value!r})") from None
     return get_params(node, flat.keys())
+
+
+def warn_unknown_overrides(node, extra_known: Iterable[str] = ()) -> list:
+    """Log (and return) overrides from --params-file / -p that no declared parameter
+    takes: a typo in a params file is reported instead of silently ignored."""
+    overrides = getattr(node, "_parameter_overrides", {}) or {}
+    known = set(extra_known) | {"use_sim_time", "start_type_description_service"}
+    unknown = sorted(n for n in overrides if not node.has_parameter(n) and n not in known)
+    for n in unknown:
+        node.get_logger().warning(f"parameter override '{n}' matches no parameter of {node.get_name()}: ignored")
+    return unknown
 
 
 def get_params(node, names: Iterable[str]) -> Dict[str, Any]:

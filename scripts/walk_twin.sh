@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The main job: set up (first run only), then the twin walks through the whole node graph
+# (wbrd_sim -> camera images -> wbrd_camera -> joint_states -> wbrd_controller -> command
+# + pumps -> wbrd_sim), every topic recorded to an MCAP bag; at the end a report of the
+# run (tracking error, energy, distance advanced) and a plot.
+# Extra arguments go to ros2_ws/wbrd_graph.sh (e.g. --controller pd --cycles 1).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+bash scripts/setup.sh
+BAGS="$ROOT/bags/runs"
+mkdir -p "$BAGS"
+before="$(ls -1 "$BAGS" 2>/dev/null | sort)"
+set +e
+bash ros2_ws/wbrd_graph.sh sim --bag-dir "$BAGS" "$@"
+rc=$?
+set -e
+bag="$(comm -13 <(echo "$before") <(ls -1 "$BAGS" | sort) | tail -1)"
+if [[ -n "$bag" ]]; then
+  echo "[walk] report of $BAGS/$bag:" >&2
+  "$ROOT/.venv/lib/wbrd_bag/wbrd_report" "$BAGS/$bag" || true
+fi
+exit "$rc"

@@ -1,0 +1,114 @@
+"""Helpers for multi-process DDS tests: one ROS domain per test, UDP transport on
+loopback (Fast DDS shared-memory files outlive SIGKILL), and waiting for matching
+instead of sleeping."""
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+from typing import Callable, Dict, List, Optional, Sequence
+
+ROOT = Path(__file__).resolve().parents[1]
+VENV = ROOT / ".venv"
+CONFIG = ROOT / "config"
+NS = "/wbrd"
+_domains = itertools.count(int(os.environ.get("WBRD_TEST_DOMAIN_BASE", "20")))
+
+
+def next_domain() -> int:
+    """A fresh ROS_DOMAIN_ID for this test (20.. upwards, one per call)."""
+    return next(_domains)
+
+
+def ros_env(domain: int, extra: Optional[Dict[str, str]] = None) -> Dict[str, str]:
+    env = dict(os.environ)
+    env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)  # the child venv Python must set itself up
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               FASTDDS_BUILTIN_TRANSPORTS="UDPv4", PYTHONUNBUFFERED="1",
+               WBRD_CONFIG_DIR=str(CONFIG))
+    env.update(extra or {})
+    return env
+
+
+def executable(pkg: str, exe: str) -> Path:
+    """The installed executable, where `ros2 run pkg exe` would find it."""
+    path = VENV / "lib" / pkg / exe
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: run scripts/setup.sh")
+    return path
+
+
+def node_args(node_config: str, *extra: str) -> List[str]:
+    return ["--ros-args", "-r", f"__ns:={NS}", "--params-file", str(CONFIG / "robot.yaml"),
+            "--params-file", str(CONFIG / node_config), *extra]
+
+
+class NodeProcess:
+    """A node started as its own process; stops it with SIGINT on close."""
+
+    def __init__(self, pkg: str, exe: str, args: Sequence[str], domain: int,
+                 log_dir: Path, env: Optional[Dict[str, str]] = None):
+        self.name = exe
+        self.log_path = Path(log_dir) / f"{exe}.log"
+        self._log = open(self.log_path, "wb")
+        self.proc = subprocess.Popen([str(executable(pkg, exe)), *args], env=env or ros_env(domain),
+                                     stdout=self._log, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+
+    def log(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text(errors="replace")
+
+    def stop(self, timeout: float = 10.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
+        self._log.close()
+        return self.proc.returncode
+
+
+def wait_for(cond: Callable[[], bool], timeout: float, spin: Optional[Callable[[], None]] = None,
+             what: str = "condition") -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if spin:
+            spin()
+        else:
+            time.sleep(0.05)
+        if cond():
+            return
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+class RosHarness:
+    """An rclpy context + node in the test process, on the test's domain."""
+
+    def __init__(self, domain: int, name: str = "wbrd_test"):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        for k, v in ros_env(domain).items():
+            if k.startswith(("ROS_", "FASTDDS_")):
+                os.environ[k] = v
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node(name, namespace=NS, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin(self, dt: float = 0.05) -> None:
+        self.executor.spin_once(timeout_sec=dt)
+
+    def close(self) -> None:
+        import rclpy
+
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
