@@ -22,7 +22,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'wbrd_bridge = wbrd_bridge.bridge_node:main'
+            'wbrd_bridge = wbrd_bridge.bridge_node:main',
+            'wbrd_board_emulator = wbrd_bridge.board_emulator:main'
         ],
     },
 )

@@ -1,12 +1,221 @@
-"""wbrd_bridge: minimal node (declares its parameters, publishes /diagnostics).
+"""wbrd_bridge: the RS-232 bridge to the TIVA TM4C1294 board (paper section 6.2,
+Algorithm 2 steps 6-19), as a lifecycle node (hardware is touched).
 
-Replaced by the real node in its package's issue.
+Consumes exactly what the twin consumes — ``command`` (effort = signed applied duty) and
+``pumps`` — and sends one frame per message (``wbrd_bridge.protocol``); publishes
+``contact`` ([rear_on_floor, front_on_floor, NaN, NaN]) from the board's vacuum telemetry.
+
+Lifecycle: configure opens the port, activate starts sending, deactivate sends the safe
+frame (PWM off, pumps holding), cleanup closes the port. ``autostart`` configures and
+activates on start (pip installs have no lifecycle CLI). As in ros2_control, an error
+(serial failure, telemetry silent for ``telemetry_timeout``) deactivates: safe frame, then
+inactive. A command that breaks the contract (NaN, |duty| > 255, wrong joints) is refused
+with an error and answered with the safe frame. If no command arrives for
+``command_timeout`` the bridge sends the safe frame (the board has its own watchdog too).
 """
-from wbrd_common.minimal_node import main_for
+from __future__ import annotations
+
+import math
+import time
+from typing import Optional
+
+import serial
+from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
+from std_msgs.msg import Float64MultiArray
+
+from wbrd_common import ros as wros
+
+from .protocol import FrameDecoder, ProtocolError, Telemetry, encode_command, stop_frame
+
+
+class Bridge(LifecycleNode):
+    def __init__(self):
+        super().__init__("wbrd_bridge")
+        p = wros.declare_params(self)
+        self.port_name = str(p["port"])
+        self.baud = int(p["baud"])
+        self.command_timeout = float(p.get("command_timeout", 0.25))
+        self.telemetry_timeout = float(p.get("telemetry_timeout", 1.0))
+        self.port: Optional[serial.SerialBase] = None
+        self.active = False
+        self.seq = 0
+        self.duty = [0.0] * 5
+        self.pumps = (1, 1)
+        self.last_command = 0.0
+        self.last_telemetry = 0.0
+        self.safe = True
+        self.error = ""
+        self.frames_sent = 0
+        self.refused = 0
+        self.decoder = FrameDecoder()
+        self.contact_pub = wros.create_pub(self, "contact")
+        self.diag_pub = wros.create_pub(self, "/diagnostics")
+        wros.create_sub(self, "command", self._on_command)
+        wros.create_sub(self, "pumps", self._on_pumps)
+        self.create_timer(0.01, self._poll)
+        self.create_timer(1.0, self._diagnostics)
+        wros.warn_unknown_overrides(self)
+        if bool(p.get("autostart", True)):
+            if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
+                self.trigger_activate()
+
+    # ----------------------------------------------------------- lifecycle
+    def on_configure(self, state: State) -> TransitionCallbackReturn:
+        try:
+            self.port = serial.serial_for_url(self.port_name, self.baud, timeout=0, write_timeout=0.1)
+        except (serial.SerialException, ValueError, OSError) as exc:
+            self.error = f"cannot open {self.port_name}: {exc}"
+            self.get_logger().error(self.error)
+            return TransitionCallbackReturn.FAILURE
+        self.error = ""
+        self.get_logger().info(f"opened {self.port_name} at {self.baud} baud")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: State) -> TransitionCallbackReturn:
+        self.active = True
+        now = time.monotonic()
+        self.last_command = self.last_telemetry = now
+        self._send(stop_frame(self._next_seq()))
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        self.active = False
+        self._send_safe()
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        self._close()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        self._send_safe()
+        self._close()
+        return TransitionCallbackReturn.SUCCESS
+
+    def close(self) -> None:
+        self._send_safe()
+        self._close()
+
+    # ----------------------------------------------------------- I/O
+    def _next_seq(self) -> int:
+        self.seq = (self.seq + 1) & 0xFF
+        return self.seq
+
+    def _send(self, frame: bytes) -> bool:
+        if self.port is None:
+            return False
+        try:
+            self.port.write(frame)
+            self.frames_sent += 1
+            return True
+        except (serial.SerialException, OSError) as exc:
+            self._fault(f"serial write failed: {exc}")
+            return False
+
+    def _send_safe(self) -> None:
+        self.duty = [0.0] * 5
+        self.pumps = (1, 1)
+        self.safe = True
+        if self.port is not None:
+            try:
+                self.port.write(stop_frame(self._next_seq()))
+            except (serial.SerialException, OSError):
+                pass
+
+    def _fault(self, why: str) -> None:
+        self.error = why
+        self.get_logger().error(f"{why}: deactivating (PWM 0, pumps holding)")
+        self._send_safe()
+        if self.active:
+            self.active = False
+            self.trigger_deactivate()
+
+    def _send_state(self) -> None:
+        try:
+            frame = encode_command(self.duty, self.pumps, self._next_seq())
+        except ProtocolError as exc:  # cannot happen after the checks below; stay safe
+            self.get_logger().error(str(exc))
+            self._send_safe()
+            return
+        self.safe = False
+        self._send(frame)
+
+    def _on_command(self, msg) -> None:
+        if not self.active:
+            return
+        try:
+            duty = wros.joint_arrays(msg, "effort")
+            if not all(math.isfinite(d) for d in duty):
+                raise ProtocolError(f"command effort has NaN or missing joints: {list(msg.effort)}")
+            if any(abs(d) > 255 for d in duty):
+                raise ProtocolError(f"|duty| > 255 in command: {list(msg.effort)}")
+        except (ProtocolError, wros.ContractError) as exc:
+            self.refused += 1
+            self.get_logger().error(f"refused command ({exc}): sending the safe frame")
+            self._send_safe()
+            return
+        self.duty = [float(d) for d in duty]
+        self.last_command = time.monotonic()
+        self._send_state()
+
+    def _on_pumps(self, msg) -> None:
+        if not self.active:
+            return
+        data = list(msg.data)
+        if len(data) != 2 or any(v not in (0, 1) for v in data):
+            self.refused += 1
+            self.get_logger().error(f"refused pumps {data}: need [rear, front] of 0/1; holding both")
+            self._send_safe()
+            return
+        self.pumps = (data[0], data[1])
+        self._send_state()
+
+    def _poll(self) -> None:
+        if self.port is None:
+            return
+        try:
+            data = self.port.read(4096)
+        except (serial.SerialException, OSError) as exc:
+            if self.active:
+                self._fault(f"serial read failed: {exc}")
+            return
+        now = time.monotonic()
+        for frame in self.decoder.feed(data or b""):
+            if isinstance(frame, Telemetry):
+                self.last_telemetry = now
+                self._publish_contact(frame)
+        if not self.active:
+            return
+        if now - self.last_telemetry > self.telemetry_timeout:
+            self._fault(f"no telemetry from the board for {self.telemetry_timeout} s")
+        elif now - self.last_command > self.command_timeout and not self.safe:
+            self.get_logger().warning(f"no command for {self.command_timeout} s: safe frame")
+            self._send_safe()
+
+    def _publish_contact(self, t: Telemetry) -> None:
+        msg = Float64MultiArray()
+        msg.data = [1.0 if t.rear_vacuum else 0.0, 1.0 if t.front_vacuum else 0.0, math.nan, math.nan]
+        self.contact_pub.publish(msg)
+
+    def _close(self) -> None:
+        if self.port is not None:
+            try:
+                self.port.close()
+            except Exception:
+                pass
+            self.port = None
+
+    def _diagnostics(self) -> None:
+        level = DiagnosticStatus.ERROR if self.error else DiagnosticStatus.OK
+        msg = self.error or ("active" if self.active else "inactive")
+        self.diag_pub.publish(wros.diagnostic_array(self, level, msg, {
+            "port": self.port_name, "frames_sent": self.frames_sent, "crc_errors": self.decoder.crc_errors,
+            "refused": self.refused, "safe": self.safe}, hw_id=self.port_name))
 
 
 def main(args=None):
-    raise SystemExit(main_for("wbrd_bridge", args=args))
+    raise SystemExit(wros.spin_node(Bridge, args=args))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,106 @@
+"""The RS-232 protocol to the TIVA board, the board's firmware behaviour, and the bridge
+node against the board emulator through a real pty."""
+import binascii
+import json
+import math
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+from std_msgs.msg import UInt8MultiArray
+
+from graph_util import NodeProcess, executable, node_args, ros_env, wait_for
+from wbrd_bridge.board import Board
+from wbrd_bridge.protocol import (Command, FrameDecoder, ProtocolError, Telemetry, crc16_ccitt,
+                                  encode_command, encode_telemetry, stop_frame)
+from wbrd_common import ros as wros
+
+
+def test_crc_is_ccitt_false():
+    assert crc16_ccitt(b"123456789") == 0x29B1  # the catalogue check value
+    data = bytes(range(40))
+    assert crc16_ccitt(data) == binascii.crc_hqx(data, 0xFFFF)
+
+
+def test_command_frame_is_byte_exact():
+    frame = encode_command([100, -255, 0, 3.4, -1], (1, 0), seq=7)
+    body = bytes([0x01, 0x07, 100, 255, 0, 3, 1, 0b01001, 0b01, 0x01])
+    assert frame == b"\xa5\x5a" + body + binascii.crc_hqx(body, 0xFFFF).to_bytes(2, "big")
+    assert len(frame) == 14
+    assert stop_frame(9)[2:12] == bytes([0x01, 9, 0, 0, 0, 0, 0, 0, 0b11, 0x00])
+
+
+@pytest.mark.parametrize("duty", [[0, 0, math.nan, 0, 0], [0, 256, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0, -255.6]])
+def test_bad_duty_is_refused(duty):
+    with pytest.raises(ProtocolError):
+        encode_command(duty, (1, 1), 0)
+
+
+def test_decoder_resyncs_and_rejects_corrupt_frames():
+    good1 = encode_command([1, 2, 3, 4, 5], (1, 0), 1)
+    bad = bytearray(encode_command([9, 9, 9, 9, 9], (0, 1), 2))
+    bad[6] ^= 0x40
+    good2 = encode_telemetry(Telemetry(2, True, False, False, False, 60, 0, 0))
+    stream = b"\x00\xa5garbage\xa5" + good1 + bytes(bad) + b"\x5a\xa5" + good2
+    dec = FrameDecoder()
+    frames = []
+    for i in range(0, len(stream), 5):  # arbitrary chunking, as a serial port delivers it
+        frames += dec.feed(stream[i:i + 5])
+    assert frames[0] == Command(1, (1, 2, 3, 4, 5), (1, 0), True)
+    assert isinstance(frames[1], Telemetry) and frames[1].rear_vacuum and not frames[1].front_vacuum
+    assert len(frames) == 2 and dec.crc_errors == 1
+
+
+def test_board_watchdog_and_vacuum():
+    b = Board(watchdog_s=0.25, vacuum_delay_s=0.2)
+    b.receive(encode_command([50, -60, 0, 0, 0], (1, 0), 1), now=0.0)
+    b.tick(0.1)
+    assert b.state.duty == (50, -60, 0, 0, 0) and b.state.pumps == (1, 0)
+    assert b.vacuum(0.1) == (False, False) and b.vacuum(0.25) == (True, False)
+    b.tick(0.4)  # no command for > 0.25 s: the safe state
+    assert b.state.duty == (0,) * 5 and b.state.pumps == (1, 1) and b.state.watchdog
+
+
+def _emulator(tmp_path):
+    link = tmp_path / "tiva"
+    proc = subprocess.Popen([str(executable("wbrd_bridge", "wbrd_board_emulator")), "--link", str(link)],
+                            stdout=subprocess.PIPE, text=True, env=ros_env(0))
+    lines = []
+    threading.Thread(target=lambda: [lines.append(json.loads(l)) for l in proc.stdout if l.startswith("{")],
+                     daemon=True).start()
+    wait_for(link.exists, 20, what="emulator pty")
+    return proc, link, lines
+
+
+@pytest.mark.graph
+def test_bridge_drives_the_board_through_a_pty(domain, ros, tmp_path):
+    emu, link, applied = _emulator(tmp_path)
+    bridge = NodeProcess("wbrd_bridge", "wbrd_bridge", node_args("bridge.yaml", "-p", f"port:={link}"),
+                         domain, tmp_path)
+    contact = []
+    wros.create_sub(ros.node, "contact", lambda m: contact.append(list(m.data)))
+    cmd = wros.create_pub(ros.node, "command")
+    pumps = wros.create_pub(ros.node, "pumps")
+    try:
+        wait_for(lambda: cmd.get_subscription_count() and pumps.get_subscription_count(), 30, ros.spin,
+                 "bridge subscriptions\n" + bridge.log())
+        pumps.publish(UInt8MultiArray(data=[1, 0]))
+        cmd.publish(wros.joint_state(wros.sec_to_stamp(1.0), effort=[10, -20, 30, -40, 255]))
+        wait_for(lambda: any(a.get("duty") == [10, -20, 30, -40, 255] and a["pumps"] == [1, 0]
+                             for a in applied), 10, ros.spin, "the board to apply the command")
+        wait_for(lambda: any(c[:2] == [1.0, 0.0] for c in contact), 10, ros.spin, "vacuum telemetry")
+        assert all(math.isnan(c[2]) and math.isnan(c[3]) for c in contact)
+        # bad input: NaN duty -> refused, safe frame (PWM off, pumps holding)
+        n = len(applied)
+        cmd.publish(wros.joint_state(wros.sec_to_stamp(1.05), effort=[10, math.nan, 0, 0, 0]))
+        wait_for(lambda: any(a.get("enable") is False and a["duty"] == [0] * 5 and a["pumps"] == [1, 1]
+                             for a in applied[n:]), 10, ros.spin, "the safe frame")
+        assert "refused command" in bridge.log()
+    finally:
+        rc = bridge.stop()
+        emu.terminate()
+        emu.wait(10)
+    assert rc == 0, bridge.log()
+    last = [a for a in applied if "seq" in a][-1]
+    assert last["duty"] == [0] * 5 and last["pumps"] == [1, 1], "stopping the bridge must leave the board safe"
