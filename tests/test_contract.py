@@ -148,7 +148,8 @@ def test_node_offers_the_contract(pkg, exe, domain, ros, tmp_path):
                 assert info.qos_profile.durability == want_dur, (exe, kind, t)
         # no topic outside the contract (ROS's own parameter_events/rosout aside)
         own = ros.node.get_publisher_names_and_types_by_node(exe, "/wbrd")
-        extra = {n for n, _ in own} - {full(t) for t in io["pub"]} - {"/parameter_events", "/rosout"}
+        ros_own = {"/parameter_events", "/rosout", f"/wbrd/{exe}/transition_event"}  # ROS's, lifecycle's
+        extra = {n for n, _ in own} - {full(t) for t in io["pub"]} - ros_own
         assert not extra, f"{exe} publishes topics outside the contract: {extra}"
         assert node.proc.poll() is None, node.log()
     finally:
