@@ -95,7 +95,8 @@ def test_record_then_replay_across_processes(domain, ros, tmp_path):
     sub = wros.create_sub(ros.node, "joint_states", lambda m: received.append(m.position[0]))
     player = NodeProcess("wbrd_bag", "wbrd_player",
                          node_args("recorder.yaml", "-p", f"bag:={tmp_path / 'gait'}", "-p", "rate:=5.0",
-                                   "-p", "start_delay:=2.0"), domain, tmp_path)
+                                   "-p", "start_delay:=0.5", "-p", "wait_for_subscribers:=30.0"),
+                         domain, tmp_path)
     try:
         wait_for(lambda: len(received) >= 30 or player.proc.poll() is not None, 60, ros.spin, "replay")
         wait_for(lambda: player.proc.poll() is not None, 30, ros.spin, "player exit")

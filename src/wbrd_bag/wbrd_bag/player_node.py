@@ -2,8 +2,9 @@
 
 Publishes each recorded message (still serialized) on its topic with the contract's QoS,
 spaced as it was recorded (log time), scaled by ``rate``. Recorded ``/clock`` is replayed
-too, so nodes with ``use_sim_time`` follow the recorded time. Exits 0 when done (unless
-``loop``).
+too, so nodes with ``use_sim_time`` follow the recorded time. ``wait_for_subscribers``
+(s) holds the start until every replayed topic has a subscriber. Exits 0 when done
+(unless ``loop``).
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ class Player(Node):
         self.declare_parameter("loop", False)
         self.declare_parameter("start_delay", 1.0)
         self.declare_parameter("topics", [""])
+        self.declare_parameter("wait_for_subscribers", 0.0)
         bag = self.get_parameter("bag").value
         if not bag or not Path(bag).exists():
             raise FileNotFoundError(f"parameter 'bag' must name a recorded bag, got {bag!r}")
@@ -47,6 +49,13 @@ class Player(Node):
         self.done = False
 
     def play(self) -> None:
+        wait = float(self.get_parameter("wait_for_subscribers").value)
+        deadline = time.monotonic() + wait
+        while wait > 0 and time.monotonic() < deadline:
+            if all(p.get_subscription_count() > 0 for t, p in self._pubs.items() if t != "/clock"):
+                break
+            time.sleep(0.05)
+        # after matching on this side, give the subscribers' side time to match too
         time.sleep(float(self.get_parameter("start_delay").value))
         loop = bool(self.get_parameter("loop").value)
         while True:

@@ -1,0 +1,55 @@
+"""A message crosses DDS between two packages' nodes, each its own process, with no test
+node in between: wbrd_player (wbrd_bag) replays recorded commands and pump states into
+wbrd_bridge (wbrd_bridge), which drives the emulated TIVA board over a pty. What the board
+applied is read from the emulator."""
+import json
+import subprocess
+import threading
+
+import pytest
+from rclpy.serialization import serialize_message
+from std_msgs.msg import UInt8MultiArray
+
+from graph_util import NodeProcess, executable, node_args, ros_env, wait_for
+from wbrd_bag.bag_writer import BagWriter, qos_yaml
+from wbrd_common import ros as wros
+
+
+@pytest.mark.graph
+def test_player_to_bridge_to_board(domain, tmp_path):
+    bag = BagWriter(tmp_path / "gait")
+    bag.add_topic("/wbrd/pumps", "std_msgs/msg/UInt8MultiArray", qos_yaml())
+    bag.add_topic("/wbrd/command", "sensor_msgs/msg/JointState", qos_yaml())
+    t0 = 1_700_000_000_000_000_000
+    bag.write("/wbrd/pumps", serialize_message(UInt8MultiArray(data=[1, 0])), t0)
+    duties = [[k, -k, 2 * k, -2 * k, 100] for k in range(1, 11)]
+    for k, d in enumerate(duties):
+        msg = wros.joint_state(wros.sec_to_stamp(0.05 * k), effort=d)
+        bag.write("/wbrd/command", serialize_message(msg), t0 + (k + 1) * 50_000_000)
+    bag.close()
+
+    link = tmp_path / "tiva"
+    emu = subprocess.Popen([str(executable("wbrd_bridge", "wbrd_board_emulator")), "--link", str(link)],
+                           stdout=subprocess.PIPE, text=True, env=ros_env(0))
+    applied = []
+    threading.Thread(target=lambda: [applied.append(json.loads(l)) for l in emu.stdout if l.startswith("{")],
+                     daemon=True).start()
+    wait_for(link.exists, 20, what="emulator pty")
+    bridge = NodeProcess("wbrd_bridge", "wbrd_bridge", node_args("bridge.yaml", "-p", f"port:={link}",
+                                                                 "-p", "command_timeout:=5.0"), domain, tmp_path)
+    player = NodeProcess("wbrd_bag", "wbrd_player",
+                         node_args("recorder.yaml", "-p", f"bag:={tmp_path / 'gait'}",
+                                   "-p", "wait_for_subscribers:=30.0", "-p", "start_delay:=0.5"),
+                         domain, tmp_path)
+    try:
+        wait_for(lambda: player.proc.poll() is not None, 60, what="the replay to finish\n" + player.log())
+        assert player.proc.returncode == 0, player.log()
+        wait_for(lambda: sum(1 for a in applied if a.get("duty") in duties) == len(duties), 10,
+                 what=f"the board to apply every replayed command: {applied}")
+    finally:
+        bridge.stop()
+        emu.terminate()
+        emu.wait(10)
+    got = [a["duty"] for a in applied if a.get("duty") in duties]
+    assert got == duties  # all of them, in order
+    assert all(a["pumps"] == [1, 0] for a in applied if a.get("duty") in duties)
