@@ -1,0 +1,64 @@
+"""Reading ROS params files in config/ without rclpy, and declaring them on a node."""
+import numpy as np
+import pytest
+
+from wbrd_common import config as cfg
+
+
+def test_node_section_overrides_shared_section(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("/**:\n  ros__parameters:\n    a: 1\n    g: {x: 1, y: 2}\n"
+                 "wbrd_sim:\n  ros__parameters:\n    a: 2\n    g: {y: 3}\n"
+                 "other:\n  ros__parameters:\n    a: 9\n")
+    assert cfg.load_param_file(f, "wbrd_sim") == {"a": 2, "g": {"x": 1, "y": 3}}
+    assert cfg.load_param_file(f, "wbrd_camera") == {"a": 1, "g": {"x": 1, "y": 2}}
+
+
+def test_flatten_round_trip():
+    nested = {"robot": {"link_lengths": [1.0, 2.0], "motor": {"r": 2.0}}, "x": True}
+    flat = cfg.flatten(nested)
+    assert flat == {"robot.link_lengths": [1.0, 2.0], "robot.motor.r": 2.0, "x": True}
+    assert cfg.unflatten(flat) == nested
+
+
+def test_every_node_config_loads():
+    from wbrd_common import contract
+
+    for node in contract.NODE_CONFIG:
+        params = cfg.load_node_params(node)
+        assert "robot" in params and "motor" in params, node
+
+
+def test_motors_can_hold_the_cantilevered_chain():
+    """Worst static case of the gait: one pump holds, the chain is straight and horizontal,
+    the free end lifted. The joint next to the anchored end carries the rest of the robot;
+    its motor's stall torque (current-limited) must exceed that by >= 20 %."""
+    r = cfg.load_robot()
+    L, M = r.link_lengths, r.link_masses
+    x0 = L[0]                                   # joint 1, from the rear tip
+    starts = np.concatenate([[0.0], np.cumsum(L)[:-1]])
+    arms = starts[1:] + L[1:] / 2 - x0          # link 2..6 centres of mass
+    torque = 9.81 * float(np.sum(M[1:] * arms))
+    assert torque > 1.0                         # the check is not vacuous: about 2 N m
+    assert r.motor.stall_torque >= 1.25 * torque, (r.motor.stall_torque, torque)
+
+
+def test_declared_parameters_come_from_config_and_overrides_win(tmp_path):
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from wbrd_common import ros as wros
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=99)
+    try:
+        node = rclpy.create_node("wbrd_recorder", context=ctx,
+                                 parameter_overrides=[Parameter("flush_period", value=0.5),
+                                                      Parameter("no_such_param", value=1)])
+        p = wros.declare_params(node)
+        assert p["flush_period"] == 0.5                                  # override wins
+        assert p["robot"]["link_lengths"] == cfg.load_robot().link_lengths.tolist()  # from robot.yaml
+        assert wros.warn_unknown_overrides(node) == ["no_such_param"]    # typos are reported
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
