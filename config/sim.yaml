@@ -1,4 +1,52 @@
-# Twin node (wbrd_sim / wbrd_sim). Placeholder written by the workspace issue.
+# Twin node (wbrd_sim / wbrd_sim). The sim issue fills the plant sections; the camera
+# section is shared with the vision tests (the twin's camera is the vision node's input).
 wbrd_sim:
   ros__parameters:
-    measurement: image           # image | joint_states (bypass vision)
+    measurement: image           # image | joint_states (bypass vision: noisy ground truth)
+    camera:
+      # Side view from the robot's right (-y), optical axis perpendicular to the robot's
+      # plane, so image angles equal joint angles (square pixels). Image x = world +x.
+      width: 320
+      height: 240
+      fov_deg: 45.0              # vertical field of view (pybullet convention)
+      eye: [0.45, -1.3, 0.15]    # m, world
+      target: [0.45, 0.0, 0.15]  # m, world
+      near: 0.05
+      far: 5.0
+      light_direction: [0.3, -1.0, 0.6]  # towards the light, world (from the camera side)
+      noise_std: 0.0             # image noise, intensity counts (0..255), Gaussian, seeded
+    # ---------------------------------------------------------------- lock-step node
+    seed: 0                      # seeds noise and random torque pulses (same seed = same run)
+    scenario: ""                 # scenario file (path or name in config/scenarios/) loaded at start / by ~/load_scenario
+    real_time_factor: 0.0        # 0 = lock-step as fast as possible, 1 = paced to the wall clock
+    command_timeout: 1.0         # s wall clock to wait for the command stamped t_k (then: missed tick, duty 0)
+    latency: 0.0                 # s sim time between a command's arrival and its application (modelled)
+    wait_for_controller: true    # do not start ticking until a `command` publisher is matched
+    diagnostics_every: 20        # ticks between /diagnostics messages (and on every missed tick)
+    max_ticks: 0                 # > 0: exit after this many ticks (benchmarks, tests); 0 = run until stopped
+    noise_std_deg: 0.0           # measurement: joint_states -> Gaussian noise on the published angles
+    # ---------------------------------------------------------------- plant (pybullet DIRECT)
+    plant:
+      gravity: 9.81              # m/s^2
+      solver_iterations: 50
+      floor_friction: 0.8        # lateral friction floor/cups (and links)
+      settle_steps: 200          # physics steps with locked joints at reset before t = 0
+      coulomb_model: smooth      # smooth: F_c tanh(w/w_s), default motors at force 0 | constraint: zero-velocity motor limited to F_c (stiction)
+      pump:
+        contact_threshold: 0.05  # N, floor normal force (touch, paper 6.1) before a commanded pump seals; also the on_floor flag
+        max_force: 500.0         # N, strength of the fixed constraint
+        pull_off_limit: 0.0      # N, seal lost when the cup is pulled up harder (0 = never)
+        peel_moment_limit: 0.0   # N m, seal lost when the pitch moment at the cup exceeds it (0 = never)
+    # ---------------------------------------------------------------- unmodelled dynamics
+    errors:
+      mass_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]     # plant link masses = robot.link_masses * this
+      length_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]   # plant link lengths = robot.link_lengths * this
+      friction_scale: 1.0        # multiplies motor Coulomb and viscous friction
+      backlash_deg: 0.0          # total lost motion per gearbox, deg at the output
+      dead_zone: 0.0             # duty counts below which the motor gets no voltage
+      pulse_rate: 0.0            # random external torque pulses per second (Poisson, seeded)
+      pulse_torque: 0.5          # N m, magnitude of a pulse (random sign and joint)
+      pulse_duration: 0.1        # s
+      pulse_time: -1.0           # s, one scheduled pulse (< 0 = none) ...
+      pulse_joint: 3             # ... on this body joint (1..5) ...
+      pulse_value: 0.5           # ... with this signed torque, N m, for pulse_duration

@@ -224,7 +224,7 @@ esac
 # ------------------------------------------------------------------ supervise
 START_NS=$(date +%s%N)
 LIMIT_NS=""
-[[ -n "$DURATION" ]] && LIMIT_NS=$(awk -v d="$DURATION" 'BEGIN { printf "%d", d * 1e9 }')
+[[ -n "$DURATION" ]] && LIMIT_NS=$(awk -v d="$DURATION" 'BEGIN { printf "%.0f", d * 1e9 }')
 while true; do
   for idx in "${!PIDS[@]}"; do
     pid="${PIDS[$idx]}"

@@ -86,3 +86,14 @@ def test_crashed_node_stops_the_script_and_is_named(tmp_path, domain):
     assert proc.returncode != 0
     assert "node wbrd_sim exited with code" in out, out
     assert _node_pids(marker) == [], f"node processes left behind:\n{out}"
+
+
+@pytest.mark.graph
+def test_duration_limit_stops_the_graph_cleanly(tmp_path, domain):
+    t0 = time.monotonic()
+    proc, marker = _start_graph(tmp_path, "--duration", "5", domain=domain)
+    out, _ = proc.communicate(timeout=90)
+    assert proc.returncode == 0, out
+    assert "--duration 5 s reached" in out
+    assert time.monotonic() - t0 >= 5.0
+    assert _node_pids(marker) == []

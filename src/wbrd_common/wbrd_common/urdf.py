@@ -31,12 +31,29 @@ def _box_inertia(m: float, x: float, y: float, z: float):
 def make_urdf(robot: RobotConfig, *, reverse: bool = False,
               link_masses: Optional[Sequence[float]] = None,
               link_lengths: Optional[Sequence[float]] = None,
-              cups: bool = True, markers: bool = True, name: str = "wbrd") -> str:
-    """The URDF text. ``link_masses`` / ``link_lengths`` override config (body order)."""
+              cups: bool = True, markers: bool = True, name: str = "wbrd",
+              rotor_inertia: Optional[Sequence[float]] = None) -> str:
+    """The URDF text. ``link_masses`` / ``link_lengths`` override config (body order).
+
+    ``rotor_inertia`` (optional, per body joint, kg m^2 at the output, e.g. J N^2 from
+    ``RobotConfig.motor.reflected_inertia``): half of each joint's reflected rotor inertia is
+    added to each of its two neighbouring links, to ixx AND iyy (pybullet silently zeroes an
+    inertia tensor that breaks the triangle inequality). The split is symmetric, so the same
+    option gives the same model for ``reverse=True``, and the moving side of every joint
+    carries some rotor inertia whichever end is anchored (an explicit back-EMF damper on a
+    bare end link is unstable at 1 kHz). Default None = no rotor inertia (unchanged output).
+    """
     lengths = np.asarray(link_lengths if link_lengths is not None else robot.link_lengths, float)
     masses = np.asarray(link_masses if link_masses is not None else robot.link_masses, float)
     colours = list(robot.marker_colours)
     lower, upper = robot.lower.copy(), robot.upper.copy()
+    extra = np.zeros(6)
+    if rotor_inertia is not None:
+        ri = np.asarray(rotor_inertia, float)
+        if ri.shape != (5,) or np.any(ri < 0) or not np.all(np.isfinite(ri)):
+            raise ValueError("rotor_inertia must be 5 finite values >= 0 (body joint order)")
+        extra[:5] += ri / 2.0
+        extra[1:] += ri / 2.0
     order = list(range(6))
     if reverse:
         order = order[::-1]
@@ -57,6 +74,7 @@ def make_urdf(robot: RobotConfig, *, reverse: bool = False,
     for k, i in enumerate(order):
         L, M = lengths[i], masses[i]
         ixx, iyy, izz = _box_inertia(M, L, w, h)
+        ixx, iyy = ixx + extra[i], iyy + extra[i]
         lk = f"link_{k + 1}"
         out.append(f'  <link name="{lk}">')
         out.append(f'    <inertial><origin xyz="{L / 2} 0 0"/><mass value="{M}"/>'

@@ -1,12 +1,283 @@
-"""wbrd_sim: minimal node (declares its parameters, publishes /diagnostics).
+"""wbrd_sim: the twin's lock-step node (thin: parameters, messages, the tick loop).
 
-Replaced by the real node in its package's issue.
+Per control tick k (period ``rates.control_period``, t_k = k * period, sim time):
+
+1. publish ``/clock`` = t_k (tick granularity only), the measurement stamped t_k
+   (``camera/image_raw`` rgb8 when ``measurement: image``, else noisy ground truth on
+   ``joint_states``), ``sim/joint_states``, ``sim/advance`` and ``contact``;
+2. wait (``spin_once``, wall-clock limit ``command_timeout``) for the ``command`` stamped
+   t_k; pumps messages received meanwhile apply at t_k;
+3. apply the command ``latency`` s (sim time) later; a command that does not come in time
+   (or breaks the contract) is a missed tick: duty 0 (safe), counted in /diagnostics;
+4. advance the plant one period (50 physics steps at 1 kHz), paced to the wall clock
+   when ``real_time_factor`` > 0 (0 = as fast as the lock-step allows).
+
+Single thread: every callback runs inside ``spin_once`` between the loop's steps, so the
+node cannot deadlock; a silent controller costs ``command_timeout`` per tick, never a hang.
+Services (std_srvs/Trigger): ``~/reset`` (flat, both pumps holding, t = 0) and
+``~/load_scenario`` (reads the ``scenario`` parameter: a path or a name in config/scenarios/,
+merges it over the node's parameters, rebuilds the plant, resets). ``max_ticks`` > 0 makes
+the node exit after that many ticks (benchmarks, tests).
 """
-from wbrd_common.minimal_node import main_for
+from __future__ import annotations
+
+import math
+import signal
+import time
+from typing import Any, Dict, Optional
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image
+from std_msgs.msg import Float64, Float64MultiArray
+from std_srvs.srv import Trigger
+
+from wbrd_common import config as cfg
+from wbrd_common import contract
+from wbrd_common import ros as wros
+
+from .camera import Camera
+from .params import merge, resolve_scenario
+from .plant import Plant
+
+NODE = "wbrd_sim"
+
+
+def _ns(t: float) -> int:
+    return int(round(t * 1e9))
+
+
+class SimNode(Node):
+    def __init__(self):
+        super().__init__(NODE)
+        self.base_params: Dict[str, Any] = wros.declare_params(self)
+        if not self.has_parameter("max_ticks"):
+            self.declare_parameter("max_ticks", 0)
+        self.measurement = str(self.base_params.get("measurement", "image"))
+        if self.measurement not in ("image", "joint_states"):
+            raise cfg.ConfigError(f"measurement must be image|joint_states, got {self.measurement!r}")
+        io = contract.NODE_IO[NODE]
+        skip = "joint_states" if self.measurement == "image" else "camera/image_raw"
+        self.pubs = {t: wros.create_pub(self, t) for t in io["pub"] if t != skip}
+        wros.create_sub(self, "command", self._on_command)
+        wros.create_sub(self, "pumps", self._on_pumps)
+        self.create_service(Trigger, "~/reset", self._srv_reset)
+        self.create_service(Trigger, "~/load_scenario", self._srv_load_scenario)
+        self.missed = self.stale = self.bad = 0
+        self._expected_ns = 0
+        self._answer: Optional[np.ndarray] = None
+        self._restart = False
+        self.scenario = str(self.base_params.get("scenario", "") or "")
+        params = self.base_params
+        if self.scenario:
+            params = merge(params, cfg.load_param_file(resolve_scenario(self.scenario), NODE))
+        self._configure(params)
+        self.get_logger().info(
+            f"wbrd_sim up: measurement={self.measurement}, rtf={self.rtf}, "
+            f"timeout={self.timeout}s, latency={self.latency}s, scenario={self.scenario or '-'}")
+
+    # ---------------------------------------------------------------- configuration
+    def _configure(self, params: Dict[str, Any]) -> None:
+        plant = Plant(params)
+        old = getattr(self, "plant", None)
+        self.plant, self.params = plant, params
+        if old is not None:
+            old.close()
+        self.camera = Camera(params)
+        self.rtf = float(params.get("real_time_factor", 0.0))
+        self.timeout = float(params.get("command_timeout", 1.0))
+        self.latency = float(params.get("latency", 0.0))
+        self.noise = math.radians(float(params.get("noise_std_deg", 0.0)))
+        self.diag_every = max(1, int(params.get("diagnostics_every", 20)))
+        self.wait_for_controller = bool(params.get("wait_for_controller", True))
+        if self.rtf < 0 or self.timeout <= 0 or self.latency < 0:
+            raise cfg.ConfigError("real_time_factor, latency must be >= 0 and command_timeout > 0")
+        self.rng = np.random.default_rng(plant.seed + 1)   # measurement noise stream
+        self.period = plant.robot.control_period
+        self.k = 0
+
+    # ---------------------------------------------------------------- callbacks
+    def _on_command(self, msg) -> None:
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if stamp != self._expected_ns or self._answer is not None:
+            self.stale += 1
+            return
+        try:
+            duty = wros.joint_arrays(msg, "effort")
+        except wros.ContractError as exc:
+            self.get_logger().error(f"bad command: {exc}; duty 0")
+            duty = np.full(5, np.nan)
+        if not np.all(np.isfinite(duty)):
+            self.bad += 1
+            self.get_logger().error("command with missing/NaN effort: duty 0 this tick")
+            duty = np.zeros(5)
+        self._answer = duty
+
+    def _on_pumps(self, msg) -> None:
+        data = list(msg.data)
+        if len(data) != 2:
+            self.get_logger().error(f"pumps must be [rear, front], got {data}: ignored")
+            return
+        self.plant.set_pumps([int(x) for x in data])
+
+    def _srv_reset(self, _req, resp):
+        self.plant.reset()
+        self.rng = np.random.default_rng(self.plant.seed + 1)
+        self._restart = True
+        resp.success, resp.message = True, "reset: flat, both pumps holding, t = 0"
+        return resp
+
+    def _srv_load_scenario(self, _req, resp):
+        name = str(self.get_parameter("scenario").value or "")
+        try:
+            params = self.base_params
+            if name:
+                params = merge(params, cfg.load_param_file(resolve_scenario(name), NODE))
+            self._configure(params)
+        except (cfg.ConfigError, ValueError) as exc:
+            resp.success, resp.message = False, f"scenario not loaded ({exc}); plant unchanged"
+            return resp
+        self.scenario = name
+        self._restart = True
+        resp.success, resp.message = True, f"scenario {name or '(none)'} loaded, plant reset"
+        return resp
+
+    # ---------------------------------------------------------------- publishing
+    def _publish_measurement(self, t: float) -> None:
+        stamp = wros.sec_to_stamp(t)
+        self.pubs["/clock"].publish(Clock(clock=stamp))
+        q, qd, tau = self.plant.joint_state()
+        if self.measurement == "image":
+            img = self.camera.render(self.plant.cid, self.rng)
+            msg = Image()
+            msg.header.stamp = stamp
+            msg.header.frame_id = "wbrd_camera"
+            msg.height, msg.width = img.shape[0], img.shape[1]
+            msg.encoding, msg.is_bigendian, msg.step = "rgb8", 0, img.shape[1] * 3
+            msg.data = img.tobytes()
+            self.pubs["camera/image_raw"].publish(msg)
+        else:
+            meas = q + (self.rng.normal(0.0, self.noise, 5) if self.noise > 0 else 0.0)
+            self.pubs["joint_states"].publish(wros.joint_state(stamp, position=meas))
+        self.pubs["sim/joint_states"].publish(wros.joint_state(stamp, q, qd, tau))
+        self.pubs["sim/advance"].publish(Float64(data=float(self.plant.advance())))
+        self.pubs["contact"].publish(Float64MultiArray(data=[float(x) for x in self.plant.contact()]))
+
+    def _publish_diagnostics(self, t: float, level=DiagnosticStatus.OK, message="ok") -> None:
+        h = self.plant.holding()
+        arr = wros.diagnostic_array(self, level, message, {
+            "tick": self.k, "sim_time": f"{t:.3f}", "missed_ticks": self.missed,
+            "stale_commands": self.stale, "bad_commands": self.bad,
+            "seal_losses": self.plant.seal_losses, "rear_holding": int(h[0]),
+            "front_holding": int(h[1]), "advance_m": f"{self.plant.advance():.4f}",
+            "scenario": self.scenario or "-", "measurement": self.measurement,
+        })
+        arr.header.stamp = wros.sec_to_stamp(t)
+        self.pubs["/diagnostics"].publish(arr)
+
+    # ---------------------------------------------------------------- the loop
+    def _controller_ready(self) -> bool:
+        meas = "camera/image_raw" if self.measurement == "image" else "joint_states"
+        return (self.count_publishers(self.resolve_topic_name("command")) > 0
+                and self.pubs[meas].get_subscription_count() > 0)
+
+    def run(self, executor) -> None:
+        max_ticks = int(self.get_parameter("max_ticks").value)
+        if self.wait_for_controller:
+            self.get_logger().info("waiting for a controller (command publisher, measurement subscriber)")
+            while rclpy.ok() and not self._controller_ready():
+                executor.spin_once(timeout_sec=0.05)
+        wall0, sim0 = time.monotonic(), 0.0
+        done = 0
+        while rclpy.ok():
+            if self._restart:
+                self._restart = False
+                self.k = 0
+                wall0, sim0 = time.monotonic(), 0.0
+            t = self.k * self.period
+            self._expected_ns = _ns(t)
+            self._answer = None
+            self._publish_measurement(t)
+            deadline = time.monotonic() + self.timeout
+            while rclpy.ok() and self._answer is None and not self._restart:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    break
+                executor.spin_once(timeout_sec=min(left, 0.1))
+            if self._restart:
+                continue
+            executor.spin_once(timeout_sec=0.0)          # pumps sent just after the command
+            if self._answer is None:
+                self.missed += 1
+                duty = np.zeros(5)
+                if self.missed == 1 or self.missed % 20 == 0:
+                    self.get_logger().warn(
+                        f"missed tick {self.k} (t = {t:.2f} s): no command stamped t_k within "
+                        f"{self.timeout} s, duty 0 ({self.missed} missed so far)")
+            else:
+                duty = self._answer
+            self._expected_ns = -1
+            self.plant.command(duty, at=t + self.latency)
+            self.plant.step(self.plant.steps_per_tick)
+            self.k += 1
+            done += 1
+            t_next = self.k * self.period
+            if self._answer is None:
+                self._publish_diagnostics(t_next, DiagnosticStatus.WARN,
+                                          f"missed tick {self.k - 1}: no command stamped t_k in "
+                                          f"{self.timeout}s, duty 0")
+            elif self.k % self.diag_every == 0:
+                self._publish_diagnostics(t_next)
+            if self.rtf > 0:
+                while rclpy.ok():
+                    left = wall0 + (t_next - sim0) / self.rtf - time.monotonic()
+                    if left <= 0:
+                        break
+                    executor.spin_once(timeout_sec=left)
+            if max_ticks and done >= max_ticks:
+                self._publish_measurement(t_next)
+                self._publish_diagnostics(t_next, message="max_ticks reached")
+                linger = time.monotonic() + 0.5      # let reliable DDS deliver the last samples
+                while rclpy.ok() and time.monotonic() < linger:
+                    executor.spin_once(timeout_sec=0.05)
+                break
+
+    def close(self) -> None:
+        self.plant.close()
 
 
 def main(args=None):
-    raise SystemExit(main_for("wbrd_sim", args=args))
+    rclpy.init(args=args)
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    node = None
+    code = 0
+    try:
+        node = SimNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        node.run(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except cfg.ConfigError as exc:
+        print(f"[wbrd_sim] configuration error: {exc}", flush=True)
+        code = 2
+    except Exception:
+        # SIGINT/SIGTERM shut the context down while the loop was publishing: a clean stop.
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            try:
+                node.close()
+                node.destroy_node()
+            except Exception:  # pragma: no cover - best effort at shutdown
+                pass
+        rclpy.try_shutdown()
+    raise SystemExit(code)
 
 
 if __name__ == "__main__":

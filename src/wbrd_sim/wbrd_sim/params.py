@@ -1,0 +1,59 @@
+"""The twin's parameters as plain data (no rclpy).
+
+``load_sim_params(scenario)`` = config/robot.yaml + config/sim.yaml + an optional scenario
+file (``config/scenarios/*.yaml``, ROS params YAML keyed ``wbrd_sim:``; later files win, so
+a scenario overrides any parameter, including the ``motor``/``robot`` facts of the plant).
+The node receives the same nested dict from its declared ROS parameters.
+"""
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any, Dict, Mapping, Optional
+
+from wbrd_common import config as cfg
+
+NODE = "wbrd_sim"
+
+
+def load_sim_params(scenario: Optional[str] = None,
+                    overrides: Optional[Mapping[str, Any]] = None) -> Dict[str, Any]:
+    extra = []
+    if scenario:
+        extra.append(resolve_scenario(scenario))
+    params = cfg.load_node_params(NODE, extra_files=extra)
+    if overrides:
+        params = merge(params, overrides)
+    return params
+
+
+def resolve_scenario(scenario: str) -> Path:
+    """A path, or a bare name looked up in config/scenarios/ (``.yaml`` optional)."""
+    p = Path(scenario)
+    if p.is_file():
+        return p
+    for cand in (cfg.config_dir() / "scenarios" / scenario,
+                 cfg.config_dir() / "scenarios" / f"{scenario}.yaml"):
+        if cand.is_file():
+            return cand
+    raise cfg.ConfigError(f"scenario file not found: {scenario}")
+
+
+def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> Dict[str, Any]:
+    """Nested copy of ``base`` with ``over`` merged in (over wins)."""
+    out = copy.deepcopy(dict(base))
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def get(params: Mapping[str, Any], dotted: str, default: Any = None) -> Any:
+    cur: Any = params
+    for part in dotted.split("."):
+        if not isinstance(cur, Mapping) or part not in cur:
+            return default
+        cur = cur[part]
+    return cur

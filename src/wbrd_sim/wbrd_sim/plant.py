@@ -1,0 +1,413 @@
+"""The WBRD twin's plant: the 6-link chain in pybullet DIRECT, vacuum pumps, force sensing,
+DC-motor joints and the configured unmodelled dynamics. No rclpy.
+
+* The URDF comes from ``wbrd_common.urdf.make_urdf`` (the controller's nominal model uses
+  the same generator) with the plant's own masses/lengths (``errors.*_scale``) and the
+  reflected rotor inertia ``J N^2``; loaded with ``URDF_USE_INERTIA_FROM_FILE`` and a
+  floating base (the robot walks). link_1 (rear end) is the base.
+* Vacuum pumps (paper sections 3, 6.1): a commanded pump seals only when its cup's floor
+  normal force exceeds ``plant.pump.contact_threshold``; then a ``JOINT_FIXED`` constraint
+  to the world is created at the end link's *current* pose (no jump); releasing removes it.
+  Optional seal loss: pulled off harder than ``pull_off_limit`` or pitched harder than
+  ``peel_moment_limit`` (the seal re-forms when the cup is pressed on the floor again
+  while the pump is still commanded on).
+* Force sensing (section 6.1: "a force sensing element ... to detect the moment when the
+  ending section has touched the surface"): the normal force through each cup =
+  floor contact normal forces + the vertical reaction of the pump constraint (negative =
+  the suction pulls the floor).
+* Joints: :class:`wbrd_sim.motor.MotorBank` (signed duty -> torque), pybullet's default
+  velocity motors disabled (VELOCITY_CONTROL, force 0; only with the optional
+  ``coulomb_model: constraint`` are they kept as a zero-velocity motor limited to the
+  Coulomb friction torque, i.e. stiction), torques applied with TORQUE_CONTROL every
+  physics step (1 kHz by default).
+* Modelled command latency: :meth:`command` takes the sim time at which a duty applies.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from collections import deque
+from typing import Any, List, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+import pybullet as pb
+
+from wbrd_common import contract
+from wbrd_common.config import ConfigError, RobotConfig
+from wbrd_common.urdf import base_height, make_urdf
+
+from .motor import MotorBank, MotorErrors
+from .params import get
+
+REAR, FRONT = contract.PUMP_REAR, contract.PUMP_FRONT
+
+
+def _vec(params, key, n, default):
+    v = np.asarray(get(params, key, default), dtype=float)
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
+        raise ConfigError(f"{key} must be {n} finite numbers, got {v.tolist()}")
+    return v
+
+
+class Plant:
+    """One twin in its own pybullet DIRECT client.
+
+    ``params``: nested parameters (``wbrd_sim.params.load_sim_params()``). ``seed`` overrides
+    ``params['seed']``. After construction the robot lies flat on the floor with the rear
+    tip at x = 0, both pumps holding, t = 0.
+    """
+
+    def __init__(self, params: Mapping[str, Any], seed: Optional[int] = None):
+        self.params = params
+        self.robot = RobotConfig.from_params(params)
+        self.seed = int(params.get("seed", 0) if seed is None else seed)
+        self.dt = 1.0 / float(self.robot.physics_rate)
+        self.steps_per_tick = int(round(self.robot.control_period / self.dt))
+        e = params.get("errors", {})
+        self.mass_scale = _vec(params, "errors.mass_scale", 6, [1.0] * 6)
+        self.length_scale = _vec(params, "errors.length_scale", 6, [1.0] * 6)
+        if np.any(self.mass_scale <= 0) or np.any(self.length_scale <= 0):
+            raise ConfigError("errors.mass_scale and errors.length_scale must be > 0")
+        self.masses = self.robot.link_masses * self.mass_scale
+        self.lengths = self.robot.link_lengths * self.length_scale
+        self.motor_errors = MotorErrors(
+            friction_scale=float(e.get("friction_scale", 1.0)),
+            dead_zone=float(e.get("dead_zone", 0.0)),
+            backlash=math.radians(float(e.get("backlash_deg", 0.0))),
+            coulomb_model=str(get(params, "plant.coulomb_model", "smooth")),
+        )
+        self.pulse_rate = float(e.get("pulse_rate", 0.0))
+        self.pulse_torque = float(e.get("pulse_torque", 0.5))
+        self.pulse_duration = float(e.get("pulse_duration", 0.1))
+        self.pulse_time = float(e.get("pulse_time", -1.0))
+        self.pulse_joint = int(e.get("pulse_joint", 3))
+        self.pulse_value = float(e.get("pulse_value", 0.5))
+        if not 1 <= self.pulse_joint <= 5:
+            raise ConfigError("errors.pulse_joint must be 1..5")
+        pp = get(params, "plant.pump", {}) or {}
+        self.contact_threshold = float(pp.get("contact_threshold", 0.3))
+        self.pump_max_force = float(pp.get("max_force", 500.0))
+        self.pull_off_limit = float(pp.get("pull_off_limit", 0.0))
+        self.peel_limit = float(pp.get("peel_moment_limit", 0.0))
+        self.cid = pb.connect(pb.DIRECT)
+        self._build()
+        self.reset()
+
+    # ------------------------------------------------------------------ construction
+    def _build(self) -> None:
+        c = self.cid
+        pb.resetSimulation(physicsClientId=c)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=self.dt,
+            numSolverIterations=int(get(self.params, "plant.solver_iterations", 50)),
+            deterministicOverlappingPairs=1, physicsClientId=c)
+        pb.setGravity(0, 0, -float(get(self.params, "plant.gravity", 9.81)), physicsClientId=c)
+        # Floor: collision plane + a grey slab for the camera (no texture, no checker).
+        col = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
+        vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[5, 2, 0.005],
+                                   visualFramePosition=[0, 0, -0.005],
+                                   rgbaColor=[0.55, 0.55, 0.55, 1], physicsClientId=c)
+        self.floor = pb.createMultiBody(0, col, vis, physicsClientId=c)
+        mu = float(get(self.params, "plant.floor_friction", 0.8))
+        pb.changeDynamics(self.floor, -1, lateralFriction=mu, physicsClientId=c)
+        urdf = make_urdf(self.robot, link_masses=self.masses, link_lengths=self.lengths,
+                         rotor_inertia=[self.robot.motor.reflected_inertia] * 5)
+        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="wbrd_twin_")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(urdf)
+            self.body = pb.loadURDF(path, [0, 0, base_height(self.robot)], useFixedBase=False,
+                                    flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        finally:
+            os.unlink(path)
+        self.joints = list(range(5))            # pybullet joint index = body joint - 1
+        self.end_links = (-1, 4)                # link_1 = base, link_6 = child of joint_5
+        for li in range(-1, 5):
+            pb.changeDynamics(self.body, li, lateralFriction=mu, linearDamping=0.0,
+                              angularDamping=0.0, jointDamping=0.0, physicsClientId=c)
+        self._cup_offset = -(self.robot.link_height / 2 + self.robot.cup_height)  # COM frame z
+        self.weight = float(self.masses.sum()) * float(get(self.params, "plant.gravity", 9.81))
+
+    def close(self) -> None:
+        if self.cid is not None and pb.isConnected(self.cid):
+            pb.disconnect(self.cid)
+        self.cid = None
+
+    def __del__(self):  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, seed: Optional[int] = None) -> None:
+        """Flat on the floor, rear tip at x = 0, both pumps holding, t = 0."""
+        if seed is not None:
+            self.seed = int(seed)
+        c, b = self.cid, self.body
+        self.rng = np.random.default_rng(self.seed)
+        self.motors = MotorBank(self.robot.motor, self.motor_errors)
+        self.t = 0.0
+        self.step_count = 0
+        self._queue: deque = deque()
+        self.duty = np.zeros(5)
+        self.volts = [0.0] * 5
+        self.torque = [0.0] * 5
+        self.pulses: List[Tuple[float, float, int, float]] = []   # (start, end, joint idx, tau)
+        if self.pulse_time >= 0:
+            self.pulses.append((self.pulse_time, self.pulse_time + self.pulse_duration,
+                                self.pulse_joint - 1, self.pulse_value))
+        self._next_random_pulse = self._draw_pulse_gap()
+        self.seal_losses = 0
+        if not hasattr(self, "_pump_cid"):
+            self._pump_cid: List[Optional[int]] = [None, None]
+        for k in (REAR, FRONT):
+            if self._pump_cid[k] is not None:
+                self._unseal(k)
+        self.pump_cmd = [1, 1]
+        pb.resetBasePositionAndOrientation(b, [self.lengths[0] / 2, 0, base_height(self.robot)],
+                                           [0, 0, 0, 1], physicsClientId=c)
+        pb.resetBaseVelocity(b, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        for j in self.joints:
+            pb.resetJointState(b, j, 0.0, 0.0, physicsClientId=c)
+        # Settle with the joints locked, then seal both pumps at the settled pose.
+        pb.setJointMotorControlArray(b, self.joints, pb.VELOCITY_CONTROL,
+                                     targetVelocities=[0.0] * 5, forces=[50.0] * 5,
+                                     physicsClientId=c)
+        for _ in range(int(get(self.params, "plant.settle_steps", 200))):
+            pb.stepSimulation(physicsClientId=c)
+            self._update_pumps()
+        self._set_friction_motors()
+        self.x0 = self._mid_x()
+
+    def _set_friction_motors(self) -> None:
+        f = self.motors.coulomb if self.motor_errors.coulomb_model == "constraint" else 0.0
+        pb.setJointMotorControlArray(self.body, self.joints, pb.VELOCITY_CONTROL,
+                                     targetVelocities=[0.0] * 5, forces=[f] * 5,
+                                     physicsClientId=self.cid)
+
+    def _draw_pulse_gap(self) -> float:
+        if self.pulse_rate <= 0:
+            return math.inf
+        return self.t + float(self.rng.exponential(1.0 / self.pulse_rate))
+
+    # ------------------------------------------------------------------ inputs
+    def command(self, duty: Sequence[float], at: Optional[float] = None) -> None:
+        """Signed duty per joint (body numbering), applied from sim time ``at`` (default now).
+
+        Non-finite or wrongly sized input is a ValueError; the duty in force is unchanged.
+        """
+        d = np.asarray(duty, dtype=float)
+        if d.shape != (5,) or not np.all(np.isfinite(d)):
+            raise ValueError(f"duty must be 5 finite numbers, got {duty!r}")
+        d = np.clip(d, -self.robot.motor.duty_max, self.robot.motor.duty_max)
+        at = self.t if at is None else float(at)
+        if at <= self.t + 1e-12 and not self._queue:
+            self._apply(d)
+        else:
+            self._queue.append((at, d))
+
+    def _apply(self, d: np.ndarray) -> None:
+        self.duty = d
+        self.volts = self.motors.voltage(d)
+
+    def set_pumps(self, pumps: Sequence[int]) -> None:
+        """[rear, front], 1 = hold (seals once the cup presses the floor), 0 = release now."""
+        if len(pumps) != 2:
+            raise ValueError(f"pumps must be [rear, front], got {pumps!r}")
+        self.pump_cmd = [1 if int(x) else 0 for x in pumps]
+        self._update_pumps()
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, n: int = 1) -> None:
+        """``n`` physics steps of the motor model + pybullet."""
+        c, b, joints = self.cid, self.body, self.joints
+        dt = self.dt
+        check_seal = self.pull_off_limit > 0 or self.peel_limit > 0
+        for _ in range(n):
+            while self._queue and self._queue[0][0] <= self.t + 1e-9:
+                self._apply(self._queue.popleft()[1])
+            states = pb.getJointStates(b, joints, physicsClientId=c)
+            omega = [s[1] for s in states]
+            tau = self.motors.torque(self.volts, omega, dt)
+            self.torque = tau
+            applied = tau
+            if self.pulses or self._next_random_pulse <= self.t:
+                applied = list(tau)
+                self._add_pulses(applied)
+            pb.setJointMotorControlArray(b, joints, pb.TORQUE_CONTROL, forces=applied,
+                                         physicsClientId=c)
+            pb.stepSimulation(physicsClientId=c)
+            self.step_count += 1
+            self.t = self.step_count * dt
+            if self.pump_cmd[0] != (self._pump_cid[0] is not None) or \
+                    self.pump_cmd[1] != (self._pump_cid[1] is not None):
+                self._update_pumps()
+            if check_seal:
+                self._check_seals()
+
+    def advance_tick(self, duty: Optional[Sequence[float]] = None,
+                     pumps: Optional[Sequence[int]] = None, latency: float = 0.0) -> None:
+        """One control period: optional new duty/pumps (after ``latency``), then the steps."""
+        if pumps is not None:
+            self.set_pumps(pumps)
+        if duty is not None:
+            self.command(duty, at=self.t + latency)
+        self.step(self.steps_per_tick)
+
+    def _add_pulses(self, applied: list) -> None:
+        t = self.t
+        while self._next_random_pulse <= t:
+            j = int(self.rng.integers(5))
+            s = 1.0 if self.rng.random() < 0.5 else -1.0
+            self.pulses.append((self._next_random_pulse, self._next_random_pulse + self.pulse_duration,
+                                j, s * self.pulse_torque))
+            self._next_random_pulse = self._draw_pulse_gap()
+        keep = []
+        for p in self.pulses:
+            if p[0] <= t < p[1]:
+                applied[p[2]] += p[3]
+            if t < p[1]:
+                keep.append(p)
+        self.pulses = keep
+
+    # ------------------------------------------------------------------ pumps / contact
+    def _link_com_pose(self, li: int):
+        if li == -1:
+            return pb.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
+        s = pb.getLinkState(self.body, li, computeForwardKinematics=1, physicsClientId=self.cid)
+        return s[0], s[1]
+
+    def floor_force(self, k: int) -> float:
+        """Sum of the floor's normal contact forces on end ``k`` (0 rear, 1 front), N."""
+        pts = pb.getContactPoints(bodyA=self.body, bodyB=self.floor, linkIndexA=self.end_links[k],
+                                  physicsClientId=self.cid)
+        return float(sum(p[9] for p in pts))
+
+    def _pump_reaction(self, k: int) -> np.ndarray:
+        """Force (3) and moment (3) the pump constraint applies to the cup (world frame)."""
+        cid = self._pump_cid[k]
+        if cid is None:
+            return np.zeros(6)
+        # getConstraintState reports the force the constraint applies to the parent (cup)
+        # (checked: +weight share in z at rest).
+        return np.asarray(pb.getConstraintState(cid, physicsClientId=self.cid), float)
+
+    def _update_pumps(self) -> None:
+        for k in (REAR, FRONT):
+            held = self._pump_cid[k] is not None
+            if self.pump_cmd[k] and not held:
+                if self.floor_force(k) > self.contact_threshold:
+                    self._seal(k)
+            elif not self.pump_cmd[k] and held:
+                self._unseal(k)
+
+    def _unseal(self, k: int) -> None:
+        pb.removeConstraint(self._pump_cid[k], physicsClientId=self.cid)
+        self._pump_cid[k] = None
+        pb.setCollisionFilterPair(self.body, self.floor, self.end_links[k], -1, 1,
+                                  physicsClientId=self.cid)
+
+    def _seal(self, k: int) -> None:
+        li = self.end_links[k]
+        pos, orn = self._link_com_pose(li)
+        cup = [0.0, 0.0, self._cup_offset]
+        world_cup, _ = pb.multiplyTransforms(pos, orn, cup, [0, 0, 0, 1])
+        cid = pb.createConstraint(self.body, li, -1, -1, pb.JOINT_FIXED, [0, 0, 0],
+                                  parentFramePosition=cup, childFramePosition=world_cup,
+                                  parentFrameOrientation=[0, 0, 0, 1], childFrameOrientation=orn,
+                                  physicsClientId=self.cid)
+        pb.changeConstraint(cid, maxForce=self.pump_max_force, physicsClientId=self.cid)
+        self._pump_cid[k] = cid
+        # The sealed cup is carried by the constraint alone (a contact fighting a fixed
+        # constraint at a slightly penetrated pose would saturate it): no floor collision.
+        pb.setCollisionFilterPair(self.body, self.floor, li, -1, 0, physicsClientId=self.cid)
+
+    def _check_seals(self) -> None:
+        for k in (REAR, FRONT):
+            if self._pump_cid[k] is None:
+                continue
+            r = self._pump_reaction(k)
+            pull = -r[2]          # constraint pulling the cup down = the floor being pulled up
+            if (self.pull_off_limit > 0 and pull > self.pull_off_limit) or \
+                    (self.peel_limit > 0 and abs(r[4]) > self.peel_limit):
+                self._unseal(k)
+                self.seal_losses += 1
+
+    def holding(self) -> Tuple[bool, bool]:
+        return (self._pump_cid[0] is not None, self._pump_cid[1] is not None)
+
+    def contact(self) -> List[float]:
+        """Contract ``contact`` layout: [rear_on_floor, front_on_floor, rear_N, front_N]."""
+        out_on, out_f = [], []
+        for k in (REAR, FRONT):
+            f = self.floor_force(k) + float(self._pump_reaction(k)[2])
+            on = self._pump_cid[k] is not None or self.floor_force(k) > self.contact_threshold
+            out_on.append(1.0 if on else 0.0)
+            out_f.append(f)
+        return out_on + out_f
+
+    # ------------------------------------------------------------------ state
+    def joint_state(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Ground truth (q rad, qdot rad/s, motor output torque N m), body numbering."""
+        s = pb.getJointStates(self.body, self.joints, physicsClientId=self.cid)
+        return (np.array([x[0] for x in s]), np.array([x[1] for x in s]), np.array(self.torque, float))
+
+    def link_frames(self) -> List[Tuple[np.ndarray, np.ndarray]]:
+        """World (origin, rotation matrix) of link_1..link_6's URDF frames (rear marker)."""
+        out = []
+        c, b = self.cid, self.body
+        pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+        # base: the URDF frame is the COM frame shifted back by the inertial origin.
+        dyn = pb.getDynamicsInfo(b, -1, physicsClientId=c)
+        inv_p, inv_o = pb.invertTransform(dyn[3], dyn[4])
+        p0, o0 = pb.multiplyTransforms(pos, orn, inv_p, inv_o)
+        out.append((np.array(p0), np.array(pb.getMatrixFromQuaternion(o0)).reshape(3, 3)))
+        for li in range(5):
+            s = pb.getLinkState(b, li, computeForwardKinematics=1, physicsClientId=c)
+            out.append((np.array(s[4]), np.array(pb.getMatrixFromQuaternion(s[5])).reshape(3, 3)))
+        return out
+
+    def link_coms(self) -> np.ndarray:
+        """(6, 3) world centres of mass, link_1..link_6."""
+        out = [pb.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)[0]]
+        for li in range(5):
+            out.append(pb.getLinkState(self.body, li, computeForwardKinematics=1,
+                                       physicsClientId=self.cid)[0])
+        return np.asarray(out, float)
+
+    def marker_points(self) -> np.ndarray:
+        """(7, 3) world centres of the marker discs' visible faces: rear tip, joint 1..5, front tip."""
+        frames = self.link_frames()
+        y = -(self.robot.link_width / 2.0 + 0.0021)
+        pts = [frames[0][0] + frames[0][1] @ np.array([0.0, y, 0.0])]
+        for k, (o, R) in enumerate(frames):
+            pts.append(o + R @ np.array([self.lengths[k], y, 0.0]))
+        return np.asarray(pts)
+
+    def _mid_x(self) -> float:
+        pts = self.marker_points()
+        return float((pts[0, 0] + pts[-1, 0]) / 2.0)
+
+    def advance(self) -> float:
+        """Distance advanced toward +x since reset (mid-point of the two tips), m."""
+        return self._mid_x() - self.x0
+
+    def set_pose(self, q: Sequence[float], base_xyz: Sequence[float] = (0.0, 0.0, None),
+                 pitch: float = 0.0) -> None:
+        """Put the chain at joint angles ``q`` (kinematic, no stepping) for rendering.
+
+        link_1 rests on the floor with its rear tip at ``base_xyz`` (z default: cups on the
+        floor) and pitch ``pitch`` (rad, about +y).
+        """
+        q = np.asarray(q, float)
+        if q.shape != (5,):
+            raise ValueError("q must have 5 joint angles")
+        z = base_height(self.robot) if base_xyz[2] is None else base_xyz[2]
+        orn = pb.getQuaternionFromEuler([0, pitch, 0])
+        com, _ = pb.multiplyTransforms([base_xyz[0], base_xyz[1], z], orn,
+                                       [self.lengths[0] / 2, 0, 0], [0, 0, 0, 1])
+        pb.resetBasePositionAndOrientation(self.body, com, orn, physicsClientId=self.cid)
+        for j in self.joints:
+            pb.resetJointState(self.body, j, float(q[j]), 0.0, physicsClientId=self.cid)

@@ -1,0 +1,76 @@
+"""The twin's rendered side view: every marker appears with its colour at the projected
+position of its joint (within 2 px), at the loop (320x240) and the check (640x480) sizes."""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from wbrd_common.config import load_robot
+from wbrd_sim.camera import Camera, render_pose
+from wbrd_sim.params import load_sim_params
+
+POSES_DEG = [
+    [0, 0, 0, 0, 0],
+    [-40, 0, 80, 0, -40],
+    [-20, -15, 60, 10, -35],
+    [-30, 20, 25, -30, 15],
+]
+
+
+def colour_mask(img, rgb):
+    """Pixels whose colour direction matches ``rgb`` (shading only scales brightness)."""
+    f = img.astype(float)
+    n = np.linalg.norm(f, axis=2) + 1e-9
+    ref = np.asarray(rgb, float)
+    cos = (f @ ref) / (n * np.linalg.norm(ref))
+    return (cos > 0.97) & (n > 60)
+
+
+def blob_centroids(mask):
+    num, _, stats, cents = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    return [cents[i] for i in range(1, num) if stats[i, cv2.CC_STAT_AREA] >= 4]
+
+
+@pytest.mark.parametrize("size", [(320, 240), (640, 480)])
+@pytest.mark.parametrize("pose", POSES_DEG)
+def test_markers_at_projected_positions(size, pose):
+    robot = load_robot()
+    img, px = render_pose(np.deg2rad(pose), *size)
+    assert img.shape == (size[1], size[0], 3) and img.dtype == np.uint8
+    errs = []
+    for k, colour in enumerate(robot.marker_colours):
+        blobs = blob_centroids(colour_mask(img, robot.marker_rgb[colour]))
+        assert blobs, f"no {colour} blob in the image"
+        d = min(np.linalg.norm(np.asarray(b) - px[k]) for b in blobs)
+        assert d < 2.0, f"marker {k} ({colour}) is {d:.2f} px from its projection"
+        assert 0 <= px[k][0] < size[0] and 0 <= px[k][1] < size[1]
+        errs.append(d)
+    assert np.mean(errs) < 0.5          # no systematic pixel-convention offset
+
+
+def test_projection_geometry_matches_the_contract():
+    """Image x = world +x, image y down = world -z, square pixels, side view from -y."""
+    cam = Camera(load_sim_params(), 640, 480)
+    p = cam.project([[0.0, -0.022, 0.05], [0.1, -0.022, 0.05], [0.0, -0.022, 0.15]])
+    dx = p[1] - p[0]
+    dz = p[2] - p[0]
+    assert dx[0] > 0 and abs(dx[1]) < 1e-6
+    assert dz[1] < 0 and abs(dz[0]) < 1e-6
+    assert abs(dx[0]) == pytest.approx(abs(dz[1]), rel=1e-6)     # square pixels
+
+
+def test_image_noise_is_seeded():
+    params = load_sim_params("disturbances")
+    from wbrd_sim.plant import Plant
+
+    p = Plant(params)
+    try:
+        cam = Camera(params)
+        a = cam.render(p.cid, np.random.default_rng(1))
+        b = cam.render(p.cid, np.random.default_rng(1))
+        c = cam.render(p.cid, None)
+        np.testing.assert_array_equal(a, b)
+        assert np.mean(np.abs(a.astype(int) - c.astype(int))) > 1.0
+    finally:
+        p.close()

@@ -1,0 +1,90 @@
+"""DC motor + gearbox model (pure): stall torque, back-EMF, current limit, dead-zone,
+friction, backlash, and agreement with the controller's duty mapping."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wbrd_common.config import load_robot
+from wbrd_sim.motor import MotorBank, MotorErrors
+
+
+@pytest.fixture(scope="module")
+def motor():
+    return load_robot().motor
+
+
+ELECTRIC = MotorErrors(coulomb_model="constraint")   # Coulomb friction left to pybullet
+
+
+def test_stall_torque_and_no_load_speed(motor):
+    b = MotorBank(motor, ELECTRIC)
+    v = b.voltage([255, -255, 0, 127.5, 255])
+    assert v[0] == pytest.approx(motor.supply_voltage) and v[1] == pytest.approx(-motor.supply_voltage)
+    tau = b.torque(v, [0.0] * 5, 1e-3)
+    assert tau[0] == pytest.approx(motor.stall_torque)              # current-limited
+    assert tau[1] == pytest.approx(-motor.stall_torque)
+    assert tau[2] == 0.0
+    w0 = motor.supply_voltage / (motor.back_emf_constant * motor.gear_ratio)
+    tau = b.torque(v, [w0] * 5, 1e-3)
+    assert tau[0] == pytest.approx(-motor.viscous_friction * w0)    # back-EMF cancels V
+    # generator braking: driven backwards at full voltage, the current limit holds
+    tau = b.torque(v, [-w0] * 5, 1e-3)
+    assert tau[0] == pytest.approx(motor.stall_torque + motor.viscous_friction * w0)
+
+
+def test_duty_mapping_inverts_the_model(motor):
+    """duty = 255/V (R tau/(eta N kt) + ke N omega) gives tau back (below the current limit)."""
+    b = MotorBank(motor, ELECTRIC)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        tau = rng.uniform(-1.5, 1.5, 5)
+        w = rng.uniform(-1.0, 1.0, 5)
+        duty = b.duty_for_torque(tau, w)
+        out = np.array(b.torque(b.voltage(duty), w, 1e-3)) + motor.viscous_friction * w
+        np.testing.assert_allclose(out, tau, atol=1e-9)
+
+
+def test_bad_duty_is_zero_and_saturates(motor):
+    b = MotorBank(motor)
+    v = b.voltage([float("nan"), float("inf"), 1000, -1000, 10])
+    assert v[0] == 0.0 and v[1] == 0.0
+    assert v[2] == pytest.approx(motor.supply_voltage) and v[3] == pytest.approx(-motor.supply_voltage)
+
+
+def test_dead_zone(motor):
+    b = MotorBank(motor, MotorErrors(dead_zone=12))
+    v = b.voltage([11.9, -11.9, 12.0, -30, 0])
+    assert v[:2] == [0.0, 0.0] and v[2] > 0 and v[3] < 0
+
+
+def test_friction_scale(motor):
+    b2 = MotorBank(motor, MotorErrors(friction_scale=2.0))
+    assert b2.coulomb == pytest.approx(2 * motor.coulomb_friction)
+    assert b2.viscous == pytest.approx(2 * motor.viscous_friction)
+    t1 = MotorBank(motor).torque([0] * 5, [1.0] * 5, 1e-3)[0]
+    t2 = b2.torque([0] * 5, [1.0] * 5, 1e-3)[0]
+    assert t2 - t1 == pytest.approx(-motor.viscous_friction - motor.coulomb_friction, rel=1e-3)
+    e = MotorBank(motor, ELECTRIC).torque([0] * 5, [1.0] * 5, 1e-3)[0]
+    assert t1 == pytest.approx(e - motor.coulomb_friction, rel=1e-3)     # smooth Coulomb term
+    with pytest.raises(ValueError):
+        MotorBank(motor, MotorErrors(coulomb_model="magic"))
+
+
+def test_backlash_reversal_costs_the_gap(motor):
+    """After a torque reversal no torque is transmitted until the motor crossed the gap."""
+    beta = math.radians(2.0)
+    b = MotorBank(motor, MotorErrors(backlash=beta))
+    dt = 1e-3
+    v_pos = b.voltage([100] * 5)
+    assert b.torque(v_pos, [0.0] * 5, dt)[0] > 0          # engaged on the + side
+    v_neg = b.voltage([-100] * 5)
+    n = 0
+    while b.torque(v_neg, [0.0] * 5, dt)[0] >= 0.0:
+        n += 1
+        assert n < 1000
+    w_free = abs(v_neg[0]) / (motor.back_emf_constant * motor.gear_ratio)
+    assert n * dt == pytest.approx(beta / w_free, abs=2 * dt)   # time to cross the gap
+    assert b.engaged[0] == -1
