@@ -22,7 +22,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'wbrd_controller = wbrd_control.controller_node:main'
+            'wbrd_controller = wbrd_control.controller_node:main',
+            'wbrd_certify = wbrd_control.certify_cli:main',
         ],
     },
 )

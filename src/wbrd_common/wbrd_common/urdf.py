@@ -10,9 +10,12 @@ The twin loads it into pybullet; the controller builds its nominal model g(x_a) 
 * 7 marker discs on the camera-facing side (-y): rear tip, joint 1..5, front tip.
 
 ``reverse=True`` builds the chain anchored at the front end (mode b of the paper, Table 1
-numbering theta_{2,i}): links in reverse order. Because every link is symmetric about its
-middle, the reversed chain in mode-b numbering equals the body chain under the reset map
-(reverse order, flip signs), so the same generator serves both modes.
+numbering theta_{2,i}): links in reverse order, every axis +y of the reversed chain's own
+frame. That frame faces -x, so its +y is the body's -y, and the reversed chain's angles are
+``q_body[::-1]`` WITHOUT a sign flip (the rotation of link i relative to link i+1 about -y
+equals that of link i+1 relative to link i about +y). The contract's mode-b numbering
+(``contract.reverse_numbering``: reverse order AND flip signs) therefore reads this model at
+``-q_b``: D_b(q_b) = D_rev(-q_b), G_b(q_b) = -G_rev(-q_b) (see wbrd_control.nominal).
 """
 from __future__ import annotations
 
@@ -58,8 +61,8 @@ def make_urdf(robot: RobotConfig, *, reverse: bool = False,
     if reverse:
         order = order[::-1]
         colours = colours[::-1]
-        # joint k of the reversed chain is body joint 6-k with flipped sign.
-        lower, upper = -upper[::-1], -lower[::-1]
+        # joint k of the reversed chain is body joint 6-k, same sign (see the docstring).
+        lower, upper = lower[::-1], upper[::-1]
     w, h = robot.link_width, robot.link_height
     zc = robot.cup_height + h / 2.0  # height of the link centre line above the cup bottom
     m = robot.motor

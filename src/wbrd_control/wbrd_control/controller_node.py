@@ -1,12 +1,226 @@
-"""wbrd_controller: minimal node (declares its parameters, publishes /diagnostics).
+"""wbrd_controller: the H-ADRC / PD / PID controller node (thin; the work is in controller.py).
 
-Replaced by the real node in its package's issue.
+Frame-driven (paper Algorithm 2 returns to Algorithm 1): every new ``joint_states`` message
+produces exactly ONE ``command`` stamped with that measurement's stamp, plus ``pumps``,
+``reference``, ``estimate`` and (on change) ``mode``. The reference time base is the
+measurement stamp (so it follows /clock under use_sim_time). A timer on the STEADY clock
+only watches for stale or missing measurements (a dead twin freezes sim time) and then
+publishes the safe stop (duty 0, both pumps holding) itself.
+
+Services (std_srvs/Trigger, private): ~/start_gait (``cycles`` cycles), ~/stop, ~/estop
+(latched), ~/reset. Parameters: config/control.yaml (``wbrd_controller``); with
+``auto_start`` the gait starts on the first valid measurement; with ``exit_when_done`` the
+process exits 0 after the gait completes and 3 after a safe stop. Gains that fail the
+certificate (Remark 4, Theorem 1) stop the node at start with exit code 2, naming the
+failed condition.
 """
-from wbrd_common.minimal_node import main_for
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from typing import Optional
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from std_msgs.msg import String, UInt8MultiArray
+from std_srvs.srv import Trigger
+
+from wbrd_common import contract
+from wbrd_common import ros as wros
+from wbrd_common.config import ConfigError
+
+from .controller import WbrdController
+
+EXIT_DONE, EXIT_CONFIG, EXIT_SAFE_STOP = 0, 2, 3
 
 
-def main(args=None):
-    raise SystemExit(main_for("wbrd_controller", args=args))
+class ControllerNode(Node):
+    def __init__(self):
+        super().__init__("wbrd_controller")
+        self.params = wros.declare_params(self)
+        self.core = WbrdController(self.params, log_cb=self._on_transition)
+        self.get_logger().info("gain certificate:\n" + self.core.certificate.text())
+        p = self.params
+        self.auto_start = bool(p.get("auto_start", False))
+        self.exit_when_done = bool(p.get("exit_when_done", False))
+        self.exit_code: Optional[int] = None
+        io = contract.NODE_IO["wbrd_controller"]
+        self.pubs = {t: wros.create_pub(self, t) for t in io["pub"]}
+        self.subs = [wros.create_sub(self, "joint_states", self._on_joint_states),
+                     wros.create_sub(self, "contact", self._on_contact)]
+        self.contact = None
+        self.count = 0
+        self.invalid = 0
+        self.started_once = False
+        self.last_mode = None
+        self.last_pumps = None
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(float(p.get("watchdog_period", 0.05)), self._watchdog, clock=self.steady)
+        self.create_timer(1.0, self._diagnostics, clock=self.steady)
+        for name, cb in (("start_gait", self._srv_start), ("stop", self._srv_stop),
+                         ("estop", self._srv_estop), ("reset", self._srv_reset)):
+            self.create_service(Trigger, f"~/{name}", cb)
+        self._publish_mode(force=True)
+        self._publish_pumps(force=True)
+        c = self.core.cfg
+        self.get_logger().info(f"wbrd_controller up: controller={c.controller} adaptive={c.adaptive} "
+                               f"disturbance_estimate={c.use_rho} barrier={c.use_barrier} "
+                               f"p={self.core.gains['a'].p} cycles={c.cycles}")
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_transition(self, tr) -> None:
+        self.get_logger().info(f"mode {tr.old} -> {tr.new} at t={tr.t:.3f}: {tr.reason}")
+
+    def _on_contact(self, msg) -> None:
+        data = list(msg.data)
+        self.contact = data if len(data) >= 2 else None
+
+    def _on_joint_states(self, msg) -> None:
+        try:
+            y = wros.joint_arrays(msg, "position")
+        except wros.ContractError as exc:
+            self.get_logger().error(f"bad joint_states: {exc}; treated as invalid")
+            y = np.full(contract.N_JOINTS, np.nan)
+        stamp = msg.header.stamp
+        t = wros.stamp_to_sec(stamp)
+        if t == 0.0:
+            stamp = self.get_clock().now().to_msg()
+            t = wros.stamp_to_sec(stamp)
+        if self.auto_start and not self.started_once and np.all(np.isfinite(y)):
+            self.started_once = self.core.start_gait() is None
+        try:
+            res = self.core.step(t, y, self.contact, steady=time.monotonic())
+        except Exception as exc:  # bad input or a model failure: safe state, keep running
+            self.get_logger().error(f"controller step failed: {exc!r}; safe stop")
+            self.core.sup.fault(t, f"controller step failed: {exc}")
+            self.pubs["command"].publish(wros.joint_state(stamp, effort=np.zeros(contract.N_JOINTS)))
+            self._publish_pumps(force=True)
+            self._publish_mode()
+            self._check_exit()
+            return
+        self.count += 1
+        if not np.all(np.isfinite(y)):
+            self.invalid += 1
+        self.pubs["command"].publish(wros.joint_state(stamp, effort=res.duty))
+        self._publish_pumps(force=True)
+        self._publish_mode()
+        x, xb, h = res.reference
+        self.pubs["reference"].publish(wros.joint_state(stamp, x, xb, h))
+        xa, xhb, rho = res.estimate
+        self.pubs["estimate"].publish(wros.joint_state(stamp, xa, xhb, rho))
+        self._check_exit()
+
+    def _watchdog(self) -> None:
+        if self.core.check_stale(time.monotonic()):
+            self.get_logger().error("stale measurement: safe stop (duty 0, both pumps holding)")
+            stamp = self.get_clock().now().to_msg()
+            self.pubs["command"].publish(wros.joint_state(stamp, effort=np.zeros(contract.N_JOINTS)))
+            self._publish_pumps(force=True)
+            self._publish_mode()
+            self._check_exit()
+
+    def _check_exit(self) -> None:
+        if not self.exit_when_done or self.exit_code is not None:
+            return
+        sup = self.core.sup
+        if sup.state == "safe_stop":
+            self.exit_code = EXIT_SAFE_STOP
+            reason = sup.transitions[-1].reason if sup.transitions else "?"
+            self.get_logger().error(f"safe stop ({reason}): exiting with code {EXIT_SAFE_STOP}")
+        elif sup.state == "idle" and sup.completed:
+            self.exit_code = EXIT_DONE
+            phases = sum(1 for tr in sup.transitions if tr.new in ("a", "b"))
+            self.get_logger().info(f"gait done: {phases} phases, {self.count} measurements "
+                                   f"({self.invalid} invalid), exiting with code 0")
+
+    def _publish_mode(self, force: bool = False) -> None:
+        mode = self.core.sup.state
+        if force or mode != self.last_mode:
+            self.pubs["mode"].publish(String(data=mode))
+            self.last_mode = mode
+
+    def _publish_pumps(self, force: bool = False) -> None:
+        pumps = tuple(int(v) for v in self.core.sup.pumps)
+        if force or pumps != self.last_pumps:
+            self.pubs["pumps"].publish(UInt8MultiArray(data=list(pumps)))
+            self.last_pumps = pumps
+
+    def _diagnostics(self) -> None:
+        sup = self.core.sup
+        level = DiagnosticStatus.ERROR if sup.state == "safe_stop" else DiagnosticStatus.OK
+        last = sup.transitions[-1].reason if sup.transitions else ""
+        self.pubs["/diagnostics"].publish(wros.diagnostic_array(
+            self, level, f"mode {sup.state}", {
+                "mode": sup.state, "measurements": self.count, "invalid": self.invalid,
+                "estop_latched": sup.estop_latched, "phases_left": sup.phases_left,
+                "last_transition": last, "controller": self.core.cfg.controller}))
+
+    # ------------------------------------------------------------------ services
+    def _reply(self, response, err: Optional[str], ok_msg: str):
+        response.success = err is None
+        response.message = ok_msg if err is None else err
+        self._publish_mode()
+        self._publish_pumps()
+        return response
+
+    def _srv_start(self, _req, response):
+        return self._reply(response, self.core.start_gait(),
+                           f"gait of {self.core.cfg.cycles} cycles starts at the next measurement")
+
+    def _srv_stop(self, _req, response):
+        return self._reply(response, self.core.stop(), "stopped: idle")
+
+    def _srv_estop(self, _req, response):
+        self.core.estop()
+        self._publish_stop_command()
+        return self._reply(response, None, "e-stop: safe_stop latched until reset")
+
+    def _srv_reset(self, _req, response):
+        return self._reply(response, self.core.reset(), "reset: idle")
+
+    def _publish_stop_command(self) -> None:
+        stamp = self.get_clock().now().to_msg()
+        self.pubs["command"].publish(wros.joint_state(stamp, effort=np.zeros(contract.N_JOINTS)))
+
+    def close(self) -> None:
+        self.core.close()
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    node = None
+    code = 0
+    try:
+        node = ControllerNode()
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and node.exit_code is None:
+            executor.spin_once(timeout_sec=0.1)
+        if node.exit_code is not None:
+            code = node.exit_code
+            # let the last messages (mode, pumps, command) go out
+            end = time.monotonic() + 0.3
+            while rclpy.ok() and time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except ConfigError as exc:
+        print(f"[wbrd_controller] configuration error: {exc}", file=sys.stderr, flush=True)
+        code = EXIT_CONFIG
+    finally:
+        if node is not None:
+            try:
+                node.close()
+                node.destroy_node()
+            except Exception:  # pragma: no cover - best effort at shutdown
+                pass
+        rclpy.try_shutdown()
+    raise SystemExit(code)
 
 
 if __name__ == "__main__":

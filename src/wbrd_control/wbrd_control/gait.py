@@ -1,0 +1,148 @@
+"""Gait reference (paper eq. 18): x*, x_b* = x*', h* = x_b*' analytic, per phase, body numbering.
+
+A phase moves the joints from the pose measured at its start to its target pose along
+
+    x*(t) = x0 + s(tau) (x1 - x0) + b(tau) lift,     tau = (t - t0) / duration in [0, 1]
+
+s(tau) = 35 tau^4 - 84 tau^5 + 70 tau^6 - 20 tau^7 (septic smoothstep: zero rate, acceleration
+and jerk at both ends, so x*, x_b*, h* are continuous and h* starts/ends at 0) and
+b(tau) = 64 tau^3 (1 - tau)^3 (bump, 1 at mid-phase, zero with two derivatives at both ends).
+After the phase the reference holds the target (x_b* = h* = 0).
+
+The lift bends the two joints next to the FREE end: front free (phase a) joint 4 = -lift,
+joint 5 = +lift; rear free (phase b) joint 1 = +lift, joint 2 = -lift (body numbering). The
+lift sums to zero, so the free end link keeps its orientation (level) while it rises clear
+of the floor, and it is set down at the end of the phase.
+
+Direction of travel (contract: toward +x). With the rear anchored the front end's x grows
+only when the chain EXTENDS (arch -> flat); with the front anchored the rear end moves toward
++x only when the chain CONTRACTS (flat -> arch). So, as in the paper's Fig. 4 (rear pump on,
+"the reference trajectories force the robot to expand ... reach a 0 degrees configuration"),
+phase a (rear pump holds) goes to the flat pose and phase b (front pump holds) to the arch.
+The targets are configurable (``gait.target_a``/``target_b``); the test checks the advance.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+
+
+def smoothstep(tau):
+    """s, s', s'' of the septic smoothstep on [0, 1] (clamped outside), scalar tau."""
+    t = min(max(float(tau), 0.0), 1.0)
+    s = t ** 4 * (35 - 84 * t + 70 * t ** 2 - 20 * t ** 3)
+    ds = 140 * t ** 3 * (1 - t) ** 3
+    dds = 420 * t ** 2 * (1 - t) ** 2 * (1 - 2 * t)
+    if 0.0 < tau < 1.0:
+        return s, ds, dds
+    return s, 0.0, 0.0
+
+
+def bump(tau):
+    """b, b', b'' of 64 tau^3 (1 - tau)^3 on [0, 1] (zero outside), scalar tau."""
+    t = min(max(float(tau), 0.0), 1.0)
+    b = 64 * t ** 3 * (1 - t) ** 3
+    db = 192 * t ** 2 * (1 - t) ** 2 * (1 - 2 * t)
+    dds = 384 * t * (1 - t) * (1 - 5 * t + 5 * t ** 2)
+    if 0.0 < tau < 1.0:
+        return b, db, dds
+    return b, 0.0, 0.0
+
+
+def lift_vector(free_end: str, lift: float) -> np.ndarray:
+    """Body-numbering lift of the free end ('front' in mode a, 'rear' in mode b)."""
+    anchored = np.array([0.0, 0.0, 0.0, -lift, lift])
+    if free_end == "front":
+        return anchored
+    if free_end == "rear":
+        # mirror image of the robot (front <-> rear): reversed order, same signs (a shape
+        # that is symmetric front/back, like the arch, reads the same reversed); the
+        # contract's reset map (with the sign flip) is the change of numbering, not this.
+        return anchored[::-1].copy()
+    raise ValueError(f"free_end must be 'front' or 'rear', got {free_end!r}")
+
+
+@dataclass
+class PhaseReference:
+    """One phase of the gait in body numbering."""
+
+    mode: str                 # 'a' (rear pump holds) or 'b' (front pump holds)
+    start: np.ndarray
+    target: np.ndarray
+    lift: np.ndarray
+    t0: float
+    duration: float
+
+    def __post_init__(self):
+        if not self.duration > 0:
+            raise ValueError("phase duration must be > 0")
+        self.start = np.asarray(self.start, float)
+        self.target = np.asarray(self.target, float)
+        self.lift = np.asarray(self.lift, float)
+        T = self.duration
+        d = self.target - self.start
+        self._d, self._dT, self._dT2 = d, d / T, d / (T * T)
+        self._lT, self._lT2 = self.lift / T, self.lift / (T * T)
+
+    @property
+    def t_end(self) -> float:
+        return self.t0 + self.duration
+
+    def done(self, t: float) -> bool:
+        """The reference has reached its final pose."""
+        return t >= self.t_end
+
+    def __call__(self, t: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tau = (t - self.t0) / self.duration
+        s, ds, dds = smoothstep(tau)
+        b, db, ddb = bump(tau)
+        x = self.start + s * self._d + b * self.lift
+        xb = ds * self._dT + db * self._lT
+        h = dds * self._dT2 + ddb * self._lT2
+        return x, xb, h
+
+    def hold(self) -> "PhaseReference":
+        """A reference that holds this phase's final pose (switching / overlap)."""
+        return PhaseReference(self.mode, self.target, self.target, np.zeros_like(self.lift),
+                              self.t0, self.duration)
+
+
+@dataclass
+class GaitPlan:
+    """Poses and timing of the gait (body numbering, rad)."""
+
+    arch: np.ndarray
+    flat: np.ndarray
+    lift: float
+    duration: float
+    target_a: str = "flat"
+    target_b: str = "arch"
+    start_phase: str = "auto"
+
+    def target(self, mode: str) -> np.ndarray:
+        name = self.target_a if mode == "a" else self.target_b
+        return np.asarray(self.arch if name == "arch" else self.flat, float)
+
+    def first_phase(self, pose) -> str:
+        if self.start_phase in ("a", "b"):
+            return self.start_phase
+        pose = np.asarray(pose, float)
+        da = np.linalg.norm(self.target("a") - pose)
+        db = np.linalg.norm(self.target("b") - pose)
+        return "a" if da >= db else "b"
+
+    def phase(self, mode: str, start_pose, t0: float) -> PhaseReference:
+        free = "front" if mode == "a" else "rear"
+        return PhaseReference(mode, np.asarray(start_pose, float), self.target(mode),
+                              lift_vector(free, self.lift), t0, self.duration)
+
+    @classmethod
+    def from_params(cls, g) -> "GaitPlan":
+        return cls(arch=np.deg2rad(np.asarray(g["arch_deg"], float)),
+                   flat=np.deg2rad(np.asarray(g["flat_deg"], float)),
+                   lift=np.deg2rad(float(g["lift_deg"])), duration=float(g["phase_duration"]),
+                   target_a=str(g.get("target_a", "flat")), target_b=str(g.get("target_b", "arch")),
+                   start_phase=str(g.get("start_phase", "auto")))

@@ -1,0 +1,133 @@
+"""H-ADRC law (paper eq. 23), BLF barrier term (eq. 29-30 spirit), adaptive gains (eq. 48),
+and the torque -> signed-duty mapping of the DC gear motors.
+
+All arrays are in the anchored numbering of the active mode (the controller converts).
+
+Law (eq. 23), with the nominal drift f0 = -D^-1 G optionally taken out of the disturbance:
+
+    a   = -K_a Delta_a - K_b (xhat_b - x_b*) + h* - rhohat_0 + a_blf
+    tau = g^-1(x_a) a + G(x_a) = D(x_a) a + G(x_a)
+
+The observer is then fed v = D^-1(x_a) (tau_applied - G(x_a)), tau_applied from the
+saturated duty (see DutyMap.applied_torque), so rho only holds what the model does not.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from wbrd_common.config import MotorParams
+
+
+class DutyMap:
+    """Torque <-> signed duty of one DC gear motor per joint (config/robot.yaml ``motor``).
+
+    duty = 255/V * (R tau / (eta N kt) + ke N omega)   (armature current for tau, plus back-EMF)
+
+    ``applied_torque`` inverts it for a (saturated) duty, including the driver's current limit,
+    so the observer sees the torque the motor can actually give.
+    """
+
+    def __init__(self, motor: MotorParams):
+        self.m = motor
+        self.k_tau = motor.resistance / (motor.gear_efficiency * motor.gear_ratio * motor.torque_constant)
+        self.k_emf = motor.back_emf_constant * motor.gear_ratio
+        self.v_per_duty = motor.supply_voltage / motor.duty_max
+        self.duty_max = float(motor.duty_max)
+
+    def duty(self, tau, omega) -> np.ndarray:
+        return (self.k_tau * np.asarray(tau) + self.k_emf * np.asarray(omega)) / self.v_per_duty
+
+    def saturate(self, duty) -> np.ndarray:
+        return np.minimum(np.maximum(duty, -self.duty_max), self.duty_max)
+
+    def applied_torque(self, duty, omega) -> np.ndarray:
+        i = (self.v_per_duty * np.asarray(duty) - self.k_emf * np.asarray(omega)) / self.m.resistance
+        lim = self.m.current_limit
+        i = np.minimum(np.maximum(i, -lim), lim)
+        return i * self.m.resistance / self.k_tau
+
+    @property
+    def emf_damping(self) -> float:
+        """Electrical damping of a shorted (duty 0) motor at the output, N m s / rad."""
+        return self.k_emf / self.k_tau
+
+
+def barrier_term(z, ka, k_lo, k_hi, gain: float, r_max: float = 0.98) -> np.ndarray:
+    """BLF bend of the command (eq. 29-30 spirit), per joint.
+
+    The log barrier V_i = 1/2 ln(k_i^2 / (k_i^2 - z_i^2)) has gradient z/(k^2 - z^2); scaling
+    by K_a k^2 turns the proportional term K_a z into K_a z / (1 - r^2), r = z/k. The extra
+    acceleration returned here is that difference, -gain * K_a z r^2 / (1 - r^2): negligible
+    near the reference, unbounded toward the barrier. k is the side of the interval the error
+    points to (k_hi = upper - margin - x*, k_lo = x* - lower - margin), so the barrier follows
+    each joint's limits and its reference. r is clipped at r_max (sampled system; the
+    supervisor's safe stop is the next line of defence).
+    """
+    z = np.asarray(z, float)
+    k = np.where(z >= 0.0, k_hi, k_lo)
+    k = np.maximum(k, 1e-3)
+    r = np.minimum(np.abs(z) / k, r_max)
+    return -gain * ka * z * r * r / (1.0 - r * r)
+
+
+@dataclass
+class AdaptiveGains:
+    """Adaptive K_a per joint (paper eq. 48, Remark 2), bounded, with leakage.
+
+    Eq. 48 as printed, dK/dt = -(V+ - |Delta|_H^2)^-1 Omega^-1 H_K Delta, is a vector for a
+    matrix gain (the dimensions do not agree). Interpretation implemented here (diagonal
+    K_a, H = I, Omega^-1 = gamma, and the Delta Delta^T factor that makes the update of
+    K_a come out of the trace term of eq. 49):
+
+        dk_i/dt = gamma * Delta_i^2 / (V+ - |Delta|^2) - sigma (k_i - k_min,i)
+
+    projected on [k_min, k_max] and frozen while the duty saturates (anti-windup). The gain
+    rises with the error (and the faster the nearer |Delta|^2 gets to V+, the BLF level),
+    and leaks back to k_min when tracking is good, which is what lowers the energy. K_b keeps
+    the design damping: K_b = K_b0 sqrt(K_a / K_a0).
+    """
+
+    k0: np.ndarray
+    gamma: float
+    sigma: float
+    min_scale: float
+    max_scale: float
+    v_plus: float
+    enabled: bool = True
+
+    def __post_init__(self):
+        self.k0 = np.asarray(self.k0, float)
+        self.k = self.k0.copy()
+        self.k_min = self.min_scale * self.k0
+        self.k_max = self.max_scale * self.k0
+
+    def reset(self) -> None:
+        self.k = self.k0.copy()
+
+    def update(self, delta, dt: float, frozen) -> np.ndarray:
+        if not self.enabled:
+            return self.k
+        d = np.asarray(delta, float)
+        gap = max(self.v_plus - float(d @ d), 1e-3 * self.v_plus)
+        dk = (self.gamma / gap) * (d * d) - self.sigma * (self.k - self.k_min)
+        if frozen.any():
+            dk = np.where(frozen, np.minimum(dk, 0.0), dk)
+        self.k = np.minimum(np.maximum(self.k + dt * dk, self.k_min), self.k_max)
+        return self.k
+
+    def scale(self) -> np.ndarray:
+        return self.k / self.k0 if self.enabled else np.ones_like(self.k0)
+
+
+def hadrc_accel(delta_a, xhat_b, xb_ref, h_ref, rho0, ka, kb, use_rho: bool = True,
+                a_blf: Optional[np.ndarray] = None) -> np.ndarray:
+    """The bracket of eq. 23 (desired joint acceleration, anchored numbering)."""
+    a = -ka * delta_a - kb * (xhat_b - xb_ref) + h_ref
+    if use_rho:
+        a = a - rho0
+    if a_blf is not None:
+        a = a + a_blf
+    return a

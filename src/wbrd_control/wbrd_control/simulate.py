@@ -1,0 +1,185 @@
+"""Closed-loop walk of the pure controller on the planar model (tests and benchmarks).
+
+Lock-step as in the twin: measurement k (stamp t_k, optional noise) -> one command ->
+held for one period -> next measurement. The anchored plant is re-anchored (reset map of
+its state) when the pumps release; during the overlap the old anchor keeps holding.
+The world pose follows the anchor: mode a anchors the rear tip, mode b the front tip; the
+mode-b chain is drawn from the front tip toward -x (mirror of its own frame).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, List, Mapping, Optional
+
+import numpy as np
+
+from wbrd_common.config import RobotConfig
+
+from .controller import WbrdController, renumber
+from .planar_model import PlanarPlant
+
+
+def default_disturbance(amplitude: float = 0.3, freq: float = 0.4, step: float = 0.25,
+                        t_step: float = 2.0, seed: int = 0) -> Callable[[float, str], np.ndarray]:
+    """Body-numbering torque disturbance (N m): per-joint sinusoids + a step, in the plant's frame."""
+    rng = np.random.default_rng(1000 + seed)
+    phase = rng.uniform(0, 2 * np.pi, 5)
+    gain = np.array([1.0, 0.8, 0.6, 0.8, 1.0])
+
+    def dist(t: float, mode: str) -> np.ndarray:
+        d = amplitude * gain * np.sin(2 * np.pi * freq * t + phase)
+        if t >= t_step:
+            d = d + step * np.array([1.0, -1.0, 1.0, -1.0, 1.0])
+        return renumber(d, mode)
+
+    return dist
+
+
+@dataclass
+class WalkLog:
+    t: List[float] = field(default_factory=list)
+    mode: List[str] = field(default_factory=list)
+    delta: List[float] = field(default_factory=list)
+    duty: List[np.ndarray] = field(default_factory=list)
+    duty_unsat: List[np.ndarray] = field(default_factory=list)
+    q_body: List[np.ndarray] = field(default_factory=list)
+    ref_body: List[np.ndarray] = field(default_factory=list)
+    rho: List[np.ndarray] = field(default_factory=list)
+    points: List[np.ndarray] = field(default_factory=list)     # world x-z of the 7 points (rear..front)
+    switches: List[Dict[str, Any]] = field(default_factory=list)
+    transitions: List[Any] = field(default_factory=list)
+
+    def arrays(self):
+        return {k: np.asarray(v) for k, v in self.__dict__.items() if k not in ("switches", "transitions", "mode")}
+
+
+class Anchor:
+    """World placement of the anchored chain: world = origin + R(alpha) (mirror * local).
+
+    Mode a draws the chain from the rear tip toward +x, mode b from the front tip toward -x
+    (mirror = -1 on x). At a switch the new placement is fitted to where the new anchor link
+    is in the world just before (rotation + translation only): if the reset map of the state
+    is right, the whole chain then coincides with its pre-switch pose.
+    """
+
+    def __init__(self, mode="a", origin=(0.0, 0.0), alpha=0.0):
+        self.mode = mode
+        self.origin = np.asarray(origin, float)
+        self.alpha = float(alpha)
+
+    def apply(self, local: np.ndarray) -> np.ndarray:
+        m = np.array([1.0 if self.mode == "a" else -1.0, 1.0])
+        c, s = np.cos(self.alpha), np.sin(self.alpha)
+        R = np.array([[c, -s], [s, c]])
+        return self.origin + (local * m) @ R.T
+
+    @classmethod
+    def fit(cls, mode: str, local: np.ndarray, world_pair: np.ndarray) -> "Anchor":
+        """Placement mapping local points 0, 1 (anchor tip, first joint) onto world_pair."""
+        m = np.array([1.0 if mode == "a" else -1.0, 1.0])
+        v_loc = (local[1] - local[0]) * m
+        v_w = world_pair[1] - world_pair[0]
+        alpha = np.arctan2(v_w[1], v_w[0]) - np.arctan2(v_loc[1], v_loc[0])
+        alpha = (alpha + np.pi) % (2 * np.pi) - np.pi
+        a = cls(mode, (0.0, 0.0), alpha)
+        a.origin = world_pair[0] - a.apply(local[:1])[0]
+        return a
+
+
+def world_points(plant: PlanarPlant, anchor: "Anchor") -> np.ndarray:
+    """World x-z of the 7 points, rear tip first."""
+    w = anchor.apply(plant.chains[plant.mode].points(plant.q))
+    return w if plant.mode == "a" else w[::-1]
+
+
+def free_end_contact(points: np.ndarray, mode: str, tol: float = 0.004) -> List[float]:
+    """[rear_on_floor, front_on_floor, nan, nan] from the world points (anchored end: 1)."""
+    rear = float(abs(points[0, 1]) < tol and abs(points[1, 1]) < tol)
+    front = float(abs(points[-1, 1]) < tol and abs(points[-2, 1]) < tol)
+    if mode == "a":
+        rear = 1.0
+    else:
+        front = 1.0
+    return [rear, front, float("nan"), float("nan")]
+
+
+def walk(params: Mapping[str, Any], robot: RobotConfig, cycles: int = 1, seed: int = 0,
+         noise: float = 0.002, mass_scale: float = 1.3, friction_scale: float = 1.5,
+         disturbance: Optional[Callable] = "default", q0_body=None, max_time: Optional[float] = None,
+         controller: Optional[WbrdController] = None, use_contact: bool = True,
+         record_points: bool = True, stop_on_safe: bool = True) -> Dict[str, Any]:
+    """Walk ``cycles`` gait cycles; returns metrics and the log."""
+    ctrl = controller or WbrdController(params, robot)
+    if disturbance == "default":
+        disturbance = default_disturbance(seed=seed)
+    q0 = np.zeros(5) if q0_body is None else np.asarray(q0_body, float)
+    plant = PlanarPlant(robot, mass_scale=mass_scale, friction_scale=friction_scale,
+                        disturbance=disturbance, q=q0.copy())
+    rng = np.random.default_rng(seed)
+    T = robot.control_period
+    cfg = ctrl.cfg
+    if max_time is None:
+        max_time = 2 * cycles * (cfg.supervisor.ts + cfg.supervisor.overlap) + 2.0
+    log = WalkLog()
+    anchor = Anchor("a")
+    t = 0.0
+    err = ctrl.start_gait(cycles)
+    if err:
+        raise RuntimeError(err)
+    plant_mode = "a"
+    started = False
+    while t <= max_time:
+        pts = world_points(plant, anchor)
+        q_body = renumber(plant.q, plant.mode)
+        y = q_body + noise * rng.standard_normal(5)
+        contact = free_end_contact(pts, ctrl.mode) if use_contact else None
+        res = ctrl.step(t, y, contact, steady=t)
+        log.transitions.extend(res.transitions)
+        if res.mode in ("a", "b"):
+            started = True
+        # pumps: re-anchor the plant when exactly one pump holds a different end
+        rear, front = res.pumps
+        want = "a" if (rear and not front) else "b" if (front and not rear) else plant_mode
+        if want != plant_mode:
+            before = world_points(plant, anchor)
+            plant.switch(want)
+            local = plant.chains[want].points(plant.q)
+            pair = before[[-1, -2]] if want == "b" else before[[0, 1]]
+            anchor = Anchor.fit(want, local, pair)
+            after = world_points(plant, anchor)
+            log.switches.append({"t": t, "to": want, "jump": float(np.abs(after - before).max()),
+                                 "new_anchor_height": float(np.abs(pair[:, 1]).max()),
+                                 "new_anchor_tilt_deg": float(np.degrees(anchor.alpha)),
+                                 "anchor_x": float(pair[0, 0])})
+            plant_mode = want
+        log.t.append(t)
+        log.mode.append(res.mode)
+        log.delta.append(res.delta_norm)
+        log.duty.append(res.duty)
+        log.duty_unsat.append(res.duty_unsat)
+        log.q_body.append(q_body)
+        log.ref_body.append(res.reference[0])
+        log.rho.append(res.estimate[2])
+        if record_points:
+            log.points.append(pts)
+        if started and res.mode in ("idle", "safe_stop"):
+            break
+        plant.step(renumber(res.duty, plant.mode), T)
+        t = round(t + T, 9)
+    modes = np.array(log.mode)
+    d = np.array(log.delta)
+    moving = np.isin(modes, ["a", "b"])
+    duty = np.array(log.duty)
+    pts_final = world_points(plant, anchor)
+    timed_out = any(tr.new == "safe_stop" for tr in log.transitions)
+    completed = ctrl.sup.completed
+    rms = float(np.sqrt(np.mean(d[moving] ** 2))) if moving.any() else float("nan")
+    if not completed:
+        rms = float("inf")
+    return {
+        "rms": rms, "energy": float(np.sum(duty ** 2)), "completed": completed,
+        "safe_stop": timed_out, "advance": float(pts_final[0, 0]), "log": log,
+        "max_abs_q_margin": float(np.min(np.minimum(np.array(log.q_body) - robot.lower,
+                                                    robot.upper - np.array(log.q_body)))),
+        "controller": ctrl, "final_points": pts_final, "duration": t,
+    }

@@ -1,0 +1,203 @@
+"""Hybrid supervisor of the gait (paper sections 3-4, eq. 1, Algorithm 2 line 3).
+
+States: ``idle`` -> ``a`` | ``b`` -> ``switching`` -> ``b`` | ``a`` ... -> ``idle``, and
+``safe_stop`` from anywhere. Pumps ([rear, front], 1 = holding): idle, switching and
+safe_stop hold both; a holds the rear, b the front.
+
+* Guard (eq. 1): ||Delta|| <= SW*, evaluated only once the phase reference has reached its
+  final pose (at the phase start it is trivially true), and, where ``contact`` reports the
+  free end, only with the free end on the floor.
+* Switch with overlap: both pumps hold for ``overlap`` s while the controller holds the final
+  pose, then the old anchor is released (the controller applies the reset map then).
+* Ts: a phase that has not met its guard ``ts`` s after its start -> safe_stop.
+* Near barrier: a measured angle within ``barrier_stop`` of a Table 1 limit -> safe_stop.
+* Stale: no valid measurement for ``stale_limit`` s on the STEADY clock -> safe_stop (a dead
+  twin freezes sim time, so the reference clock cannot be used for this).
+* E-stop: safe_stop, latched until ``reset``; ``reset`` also leaves any other safe_stop.
+* Every transition is recorded with its reason (and handed to a log callback).
+
+Times ``t`` are on the reference clock (measurement stamps, sim time under use_sim_time);
+``steady`` is a monotonic clock.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, List, Optional
+
+import numpy as np
+
+PUMPS = {"idle": (1, 1), "a": (1, 0), "b": (0, 1), "switching": (1, 1), "safe_stop": (1, 1)}
+
+
+@dataclass
+class Transition:
+    t: float
+    old: str
+    new: str
+    reason: str
+
+
+@dataclass
+class SupervisorConfig:
+    sw_star: float
+    ts: float
+    overlap: float
+    barrier_stop: float
+    stale_limit: float
+    contact_required: bool = True
+    max_invalid_frames: int = 5
+
+    @classmethod
+    def from_params(cls, sup, stale_limit: float, max_invalid: int) -> "SupervisorConfig":
+        c = cls(sw_star=float(sup["sw_star"]), ts=float(sup["ts"]), overlap=float(sup["overlap"]),
+                barrier_stop=np.deg2rad(float(sup["barrier_stop_deg"])),
+                stale_limit=float(stale_limit), contact_required=bool(sup.get("contact_required", True)),
+                max_invalid_frames=int(max_invalid))
+        for name in ("sw_star", "ts", "stale_limit"):
+            if not getattr(c, name) > 0:
+                raise ValueError(f"supervisor {name} must be > 0")
+        if c.overlap < 0 or c.barrier_stop < 0:
+            raise ValueError("supervisor overlap and barrier_stop_deg must be >= 0")
+        return c
+
+
+@dataclass
+class Supervisor:
+    cfg: SupervisorConfig
+    log_cb: Optional[Callable[[Transition], None]] = None
+    state: str = "idle"
+    estop_latched: bool = False
+    phases_left: int = 0
+    phase_mode: str = "a"          # mode of the current / last phase (numbering in use)
+    next_mode: str = "b"
+    phase_t0: float = 0.0
+    switch_t0: float = 0.0
+    last_valid_steady: Optional[float] = None
+    invalid_frames: int = 0
+    completed: bool = False        # the last start_gait finished all its phases
+    transitions: List[Transition] = field(default_factory=list)
+
+    # ------------------------------------------------------------------ helpers
+    def _go(self, t: float, new: str, reason: str) -> Transition:
+        tr = Transition(float(t), self.state, new, reason)
+        self.state = new
+        self.transitions.append(tr)
+        if self.log_cb:
+            self.log_cb(tr)
+        return tr
+
+    @property
+    def pumps(self):
+        return PUMPS[self.state]
+
+    @property
+    def active(self) -> bool:
+        return self.state in ("a", "b", "switching")
+
+    # ------------------------------------------------------------------ commands
+    def start(self, t: float, first_mode: str, phases: int) -> Optional[str]:
+        """Start a gait of ``phases`` phases; returns an error string if refused."""
+        if self.estop_latched:
+            return "e-stop latched: reset first"
+        if self.state != "idle":
+            return f"cannot start in state {self.state}"
+        if phases < 1:
+            return "cycles must be >= 1"
+        if first_mode not in ("a", "b"):
+            return f"bad first phase {first_mode!r}"
+        self.phases_left = phases
+        self.completed = False
+        self.phase_mode = first_mode
+        self.phase_t0 = t
+        self._go(t, first_mode, f"start gait: {phases} phases, first {first_mode}")
+        return None
+
+    def stop(self, t: float, reason: str = "stop requested") -> Optional[str]:
+        if self.state == "safe_stop":
+            return "in safe_stop: use reset"
+        if self.state != "idle":
+            self._go(t, "idle", reason)
+        return None
+
+    def estop(self, t: float) -> None:
+        self.estop_latched = True
+        if self.state != "safe_stop":
+            self._go(t, "safe_stop", "e-stop (latched until reset)")
+
+    def reset(self, t: float) -> Optional[str]:
+        if self.state not in ("safe_stop", "idle"):
+            return f"reset only from safe_stop or idle (state {self.state}); stop first"
+        self.estop_latched = False
+        self.invalid_frames = 0
+        if self.state == "safe_stop":
+            self._go(t, "idle", "reset")
+        return None
+
+    def fault(self, t: float, reason: str) -> None:
+        if self.state != "safe_stop":
+            self._go(t, "safe_stop", reason)
+
+    # ------------------------------------------------------------------ watchdogs
+    def measurement(self, steady: float, valid: bool, t: float) -> None:
+        """Record a measurement on the steady clock (valid = every joint finite)."""
+        if valid:
+            self.last_valid_steady = steady
+            self.invalid_frames = 0
+        else:
+            self.invalid_frames += 1
+            if self.active and self.invalid_frames > self.cfg.max_invalid_frames:
+                self.fault(t, f"{self.invalid_frames} consecutive invalid measurements")
+
+    def check_stale(self, steady: float, t: float) -> bool:
+        """Steady-clock watchdog; True if it tripped."""
+        if not self.active:
+            return False
+        if self.last_valid_steady is None:
+            self.last_valid_steady = steady
+            return False
+        age = steady - self.last_valid_steady
+        if age > self.cfg.stale_limit:
+            self.fault(t, f"stale measurement: {age:.3f} s > {self.cfg.stale_limit:.3f} s (steady clock)")
+            return True
+        return False
+
+    # ------------------------------------------------------------------ per measurement
+    def update(self, t: float, delta_norm: float, ref_done: bool, free_end_on_floor: Optional[bool],
+               barrier_distance: float) -> Optional[Transition]:
+        """Evaluate guards after the observer; returns the transition taken, if any.
+
+        barrier_distance: smallest distance (rad) of a measured angle to a Table 1 limit.
+        free_end_on_floor: None where contact is unknown.
+        """
+        if self.state in ("a", "b"):
+            if barrier_distance < self.cfg.barrier_stop:
+                return self._go(t, "safe_stop", f"near barrier: {np.rad2deg(barrier_distance):.2f} deg "
+                                f"< {np.rad2deg(self.cfg.barrier_stop):.2f} deg from a joint limit")
+            if t - self.phase_t0 > self.cfg.ts:
+                return self._go(t, "safe_stop", f"time-out: phase {self.state} not settled within "
+                                f"Ts = {self.cfg.ts:.2f} s (||Delta|| = {delta_norm:.4f})")
+            if ref_done and delta_norm <= self.cfg.sw_star:
+                contact_ok = (free_end_on_floor is None or not self.cfg.contact_required
+                              or free_end_on_floor)
+                if contact_ok:
+                    self.switch_t0 = t
+                    self.next_mode = "b" if self.state == "a" else "a"
+                    self.phases_left -= 1
+                    return self._go(t, "switching", f"guard: ||Delta|| = {delta_norm:.4f} <= SW* = "
+                                    f"{self.cfg.sw_star:.4f}, reference final"
+                                    + ("" if free_end_on_floor is None else ", free end on floor")
+                                    + "; both pumps hold")
+        elif self.state == "switching":
+            if barrier_distance < self.cfg.barrier_stop:
+                return self._go(t, "safe_stop", f"near barrier while switching: "
+                                f"{np.rad2deg(barrier_distance):.2f} deg")
+            if t - self.switch_t0 >= self.cfg.overlap:
+                if self.phases_left <= 0:
+                    self.completed = True
+                    return self._go(t, "idle", "gait done: all phases completed")
+                self.phase_mode = self.next_mode
+                self.phase_t0 = t
+                old = "rear" if self.next_mode == "b" else "front"
+                return self._go(t, self.next_mode, f"overlap {self.cfg.overlap:.2f} s over: "
+                                f"release {old} pump, mode {self.next_mode}")
+        return None
