@@ -43,6 +43,7 @@ options:
   --port DEV                  hw: serial port of the TIVA board (required in hw mode)
   --video-device DEV          hw: V4L2 camera (default /dev/video0)
   --bag DIR                   replay: bag folder (required in replay mode)
+  --rate R                    replay: playback speed factor (default 1.0)
   --params FILE               extra params file for every node (repeatable)
   --no-record                 do not start the MCAP recorder
   --bag-dir DIR               where the recorder writes (default bags/runs)
@@ -61,7 +62,7 @@ if [[ $# -gt 0 && "$1" != -* ]]; then MODE="$1"; shift; fi
 case "$MODE" in sim|hw|replay) ;; *) die_usage "unknown mode '$MODE'";; esac
 
 CONTROLLER="" CYCLES="" SCENARIO="" MEASUREMENT="image" REALTIME=0.0 PORT="" VIDEO="/dev/video0"
-BAG="" RECORD=1 BAG_DIR="$ROOT/bags/runs" DOMAIN="${ROS_DOMAIN_ID:-}" DURATION="" EXIT_DONE=1 LOG_DIR=""
+BAG="" RATE="1.0" RECORD=1 BAG_DIR="$ROOT/bags/runs" DOMAIN="${ROS_DOMAIN_ID:-}" DURATION="" EXIT_DONE=1 LOG_DIR=""
 EXTRA=()
 need() { [[ $# -ge 2 && -n "$2" ]] || die_usage "$1 needs a value"; }
 while [[ $# -gt 0 ]]; do
@@ -74,6 +75,7 @@ while [[ $# -gt 0 ]]; do
     --port) need "$@"; PORT="$2"; shift 2;;
     --video-device) need "$@"; VIDEO="$2"; shift 2;;
     --bag) need "$@"; BAG="$2"; shift 2;;
+    --rate) need "$@"; RATE="$2"; shift 2;;
     --params) need "$@"; EXTRA+=("$2"); shift 2;;
     --no-record) RECORD=0; shift;;
     --bag-dir) need "$@"; BAG_DIR="$2"; shift 2;;
@@ -89,6 +91,8 @@ done
 case "$CONTROLLER" in ""|hadrc|pd|pid) ;; *) die_usage "--controller must be hadrc, pd or pid";; esac
 case "$MEASUREMENT" in image|joint_states) ;; *) die_usage "--measurement must be image or joint_states";; esac
 [[ -z "$CYCLES" || "$CYCLES" =~ ^[0-9]+$ ]] || die_usage "--cycles must be a whole number"
+[[ "$RATE" =~ ^[0-9]+([.][0-9]+)?$ ]] || die_usage "--rate must be a positive number"
+[[ "$RATE" == *.* ]] || RATE="$RATE.0"   # a double parameter
 [[ -z "$DURATION" || "$DURATION" =~ ^[0-9]+([.][0-9]+)?$ ]] || die_usage "--duration must be a number of seconds"
 if [[ "$MODE" == hw ]]; then
   [[ -n "$PORT" ]] || die_usage "hw mode needs --port DEV (the TIVA board's serial port)"
@@ -217,7 +221,8 @@ case "$MODE" in
     start_node wbrd_bridge wbrd_bridge wbrd_bridge bridge.yaml -p "port:=$PORT"
     ;;
   replay)
-    start_node wbrd_player wbrd_bag wbrd_player recorder.yaml -p "bag:=$BAG"
+    start_node wbrd_player wbrd_bag wbrd_player recorder.yaml -p "bag:=$BAG" -p "rate:=$RATE" \
+      -p wait_for_subscribers:=10.0
     ;;
 esac
 

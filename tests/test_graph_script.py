@@ -97,3 +97,30 @@ def test_duration_limit_stops_the_graph_cleanly(tmp_path, domain):
     assert "--duration 5 s reached" in out
     assert time.monotonic() - t0 >= 5.0
     assert _node_pids(marker) == []
+
+
+@pytest.mark.graph
+def test_replay_mode_plays_a_recorded_gait_back(tmp_path, domain):
+    """bags/gait_hadrc_1cycle (a recorded twin walk) replayed by the graph script and
+    recorded again: the same joint states arrive, in order."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from wbrd_bag.bag_reader import read_messages
+
+    fixture = ROOT / "bags" / "gait_hadrc_1cycle"
+    r = subprocess.run(["bash", str(SCRIPT), "replay", "--bag", str(fixture), "--rate", "4",
+                        "--bag-dir", str(tmp_path / "bags"), "--log-dir", str(tmp_path / "logs")],
+                       capture_output=True, text=True, timeout=120, env=ros_env(domain))
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "wbrd_player finished" in r.stderr
+
+    def positions(bag):
+        return [tuple(deserialize_message(m.data, JointState).position)
+                for m in read_messages(bag, topics=["/wbrd/joint_states"])]
+
+    original = positions(fixture)
+    (again,) = list((tmp_path / "bags").iterdir())
+    replayed = positions(again)
+    assert len(original) > 100
+    assert replayed == original
