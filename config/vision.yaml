@@ -1,4 +1,91 @@
-# Camera node (wbrd_vision / wbrd_camera). Placeholder written by the workspace issue.
+# Camera node (wbrd_vision / wbrd_camera): marker-centroid joint angles (paper Algorithm 1
+# done right). The pipeline (wbrd_vision.pipeline) and the tests read these values; the node
+# declares them as ROS parameters. Marker layout and link lengths come from robot.yaml.
 wbrd_camera:
   ros__parameters:
-    source: topic                # topic (twin image) | v4l2 | video | folder
+    # ------------------------------------------------------------------ node
+    source: topic                # topic (twin image, camera/image_raw) | v4l2 | video | folder
+    device: "/dev/video0"        # v4l2: device path or index ("0")
+    path: ""                     # video: file; folder: directory of images (sorted by name)
+    fps: 20.0                    # v4l2/video/folder: frame rate asked / played at (paper: 0.05 s)
+    loop: false                  # video/folder: start again at the end
+    frame_width: 640             # v4l2: requested size
+    frame_height: 480
+    exposure: 100.0              # v4l2: fixed exposure (driver units; auto exposure off)
+    white_balance: 4600.0        # v4l2: fixed white balance temperature (K; auto WB off)
+    overlay: false               # publish camera/overlay (markers, chain, angles)
+    mode: hsv                    # hsv (this package's pipeline) | literal (paper Algorithm 1 as printed)
+    diagnostics_period: 1.0      # s
+    calibration_file: ""         # optional params file written by wbrd_calibrate (overrides calibration.*)
+
+    # ------------------------------------------------------------------ colours
+    # OpenCV HSV (H 0..179, S and V 0..255). One hue window per marker colour; pixels must
+    # also pass s_min and v_min, which is what keeps dark clutter and black-level offsets
+    # out (the paper's RGB rules accept any dark pixel as "green").
+    hsv:
+      s_min: 90
+      v_min: 60
+      orange: [3, 28]
+      green: [38, 88]
+      magenta: [135, 172]
+      blue: [98, 130]
+
+    # ------------------------------------------------------------------ blobs
+    blobs:
+      # Expected marker diameter as a fraction of the image width (twin 320x240: ~7-8 px;
+      # the synthetic tests at 640 px: ~21 px). Only a prior: the areas seen in the frame
+      # take over once markers are found. Area limits are factors of the expected disc area.
+      expected_diameter_frac: 0.025
+      area_min_factor: 0.15      # smaller: noise
+      area_max_factor: 4.0       # larger: clutter
+      merged_factor: 1.6         # area > merged_factor x the frame's marker area: two markers merged
+      partial_factor: 0.85       # area < partial_factor x the frame's marker area: partly hidden, centroid biased
+      fill_min: 0.45             # area / bounding-box area (a disc: 0.785)
+      aspect_max: 2.0            # bounding-box aspect ratio
+      ambiguous_frac: 0.25       # pixels of another marker colour beside the blob / its area: ambiguous colour
+      morph_kernel: 3            # px at detection scale: opening then closing (0 = off)
+      detect_min_diameter_px: 8.0  # detect on an image downscaled until markers are this big
+      max_per_colour_extra: 1    # candidates kept per colour beyond the chain's count (best first)
+
+    # ------------------------------------------------------------------ chain
+    chain:
+      length_tol: 0.15           # |link length / (scale x L) - 1| above this: the pairing is wrong
+      length_sigma: 0.03         # expected relative length noise (assignment cost)
+      scale_prior_sigma: 0.35    # log-scale prior from marker size / previous frame
+      missing_penalty: 30.0      # cost of leaving a chain position empty
+      ambiguity_margin: 4.0      # another assignment within this cost of the best: ambiguous
+                                 # (resolved by the last positions, else all NaN)
+      rebuild: true              # rebuild a single hidden interior marker from its neighbours
+      rebuild_max_err_deg: 3.0   # rebuilt joints whose predicted (3-sigma) error exceeds this are NaN
+      rebuild_neighbour_area: 0.92  # both neighbours must show >= this x the marker area (not partly hidden)
+      rebuild_max_age: 10        # frames the hidden joint's last known angle may be old
+      rebuild_min_prev_deg: 4.0  # |last known angle| needed to trust its sign (picks the solution)
+      centroid_sigma_px: 0.1     # floor of the centroid noise (px) used to predict a rebuilt joint's error
+                                 # (the frame's own link-length residuals give the actual level)
+
+    # ------------------------------------------------------------------ tracking
+    tracking:
+      enabled: true
+      window_factor: 1.5         # ROI half-size = window_factor x marker diameter around the predicted position
+      reacquire_every: 10        # while a marker is missing, search the full frame every N frames
+
+    # ------------------------------------------------------------------ literal (paper Algorithm 1)
+    literal:
+      # RGB rules "P3<10 and P1>180" (P1=R, P2=G, P3=B; 0..255), all terms must hold.
+      # orange and green are the paper's lines 3 and 8 as printed; the paper's robot had two
+      # colours, so magenta and blue are added in the same style for our 7-marker layout.
+      orange: "P3<10 and P1>180"
+      green: "P3<60 and P1<128"
+      magenta: "P2<60 and P1>128"
+      blue: "P1<60 and P3>180"
+      close_colours: [orange]    # imclose (line 13); the others get imopen (line 14)
+      kernel: 3
+
+    # ------------------------------------------------------------------ calibration
+    # Zeros = not calibrated (then: no undistortion, image-plane angles, no offsets).
+    # wbrd_calibrate writes these into config/vision_calibration.yaml (see calibration_file).
+    calibration:
+      camera_matrix: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # row-major 3x3
+      dist_coeffs: [0.0, 0.0, 0.0, 0.0, 0.0]
+      homography: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # undistorted px -> plane (x fwd, z up) m
+      zero_offsets_deg: [0.0, 0.0, 0.0, 0.0, 0.0]                    # subtracted from the joints

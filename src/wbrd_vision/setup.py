@@ -22,7 +22,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'wbrd_camera = wbrd_vision.camera_node:main'
+            'wbrd_camera = wbrd_vision.camera_node:main',
+            'wbrd_angles = wbrd_vision.cli:angles_main',
+            'wbrd_calibrate = wbrd_vision.cli:calibrate_main',
         ],
     },
 )

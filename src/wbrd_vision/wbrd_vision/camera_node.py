@@ -1,12 +1,213 @@
-"""wbrd_camera: minimal node (declares its parameters, publishes /diagnostics).
+"""wbrd_camera: marker-centroid joint angles from the camera (paper Algorithm 1 done right).
 
-Replaced by the real node in its package's issue.
+Thin node around wbrd_vision.pipeline (pure). Sources (parameter ``source``):
+
+* ``topic`` (default in the graph): sensor_msgs/Image on ``camera/image_raw`` (the twin's
+  rgb8 frames; bgr8/rgba8/bgra8 accepted too);
+* ``v4l2``: a camera (``device``), fixed exposure and white balance, frame queue of 1;
+* ``video``: a file (``path``), played at ``fps``; ``folder``: images in ``path`` (sorted).
+
+Publishes, per input frame, exactly one ``joint_states`` (sensor_msgs/JointState, joint_1..
+joint_5 rear -> front, rad, NaN = not trusted) stamped with the frame's capture time (the
+image header stamp for ``topic``), even when every joint is NaN: the controller is frame-driven
+and the twin waits for one command per frame. Optional ``camera/overlay`` (``overlay: true``),
+``/diagnostics`` every ``diagnostics_period`` (fps, detection rate, valid joints, latency).
+A frame that cannot be decoded gets an all-NaN joint_states (the safe answer) and a logged error.
 """
-from wbrd_common.minimal_node import main_for
+from __future__ import annotations
+
+import time
+from typing import Any, Dict, Optional
+
+import cv2
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.node import Node
+from rclpy.time import Time
+
+from wbrd_common import ros as wros
+from wbrd_common.config import ConfigError, _merge, load_param_file
+
+from .literal import literal_angles
+from .params import NODE_NAME, VisionConfig
+from .pipeline import MarkerPipeline
+
+_CHANNELS = {"rgb8": (3, None), "bgr8": (3, cv2.COLOR_BGR2RGB), "rgba8": (4, cv2.COLOR_RGBA2RGB),
+             "bgra8": (4, cv2.COLOR_BGRA2RGB)}
+
+
+def image_to_rgb(msg) -> np.ndarray:
+    """sensor_msgs/Image -> HxWx3 uint8 RGB (no cv_bridge). ValueError on anything else."""
+    enc = msg.encoding.lower()
+    if enc not in _CHANNELS:
+        raise ValueError(f"unsupported image encoding {msg.encoding!r} (rgb8, bgr8, rgba8, bgra8)")
+    ch, conv = _CHANNELS[enc]
+    h, w, step = int(msg.height), int(msg.width), int(msg.step)
+    if h <= 0 or w <= 0 or step < w * ch or len(msg.data) < step * h:
+        raise ValueError(f"image {w}x{h} step {step}: {len(msg.data)} bytes do not fit")
+    try:  # array.array / bytes: no copy
+        buf = np.frombuffer(msg.data, dtype=np.uint8, count=step * h)
+    except TypeError:
+        buf = np.asarray(msg.data, dtype=np.uint8)[:step * h]
+    img = buf.reshape(h, step)[:, :w * ch].reshape(h, w, ch)
+    if conv is None:
+        return np.ascontiguousarray(img)
+    return cv2.cvtColor(img, conv)
+
+
+def rgb_to_image(rgb: np.ndarray, header):
+    from sensor_msgs.msg import Image
+
+    msg = Image()
+    msg.header = header
+    msg.height, msg.width = int(rgb.shape[0]), int(rgb.shape[1])
+    msg.encoding = "rgb8"
+    msg.step = msg.width * 3
+    msg.data = np.ascontiguousarray(rgb).tobytes()
+    return msg
+
+
+class CameraNode(Node):
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        cv2.setNumThreads(1)  # shared 2-core box: threads add jitter, not speed, at these sizes
+        self.params: Dict[str, Any] = wros.declare_params(self)
+        p = self.params
+        calib_file = str(p.get("calibration_file", "") or "")
+        if calib_file:
+            _merge(p, load_param_file(calib_file, NODE_NAME))
+        self.cfg = VisionConfig.from_params(p)
+        self.mode = str(p.get("mode", "hsv"))
+        if self.mode not in ("hsv", "literal"):
+            raise ConfigError(f"mode must be hsv or literal, got {self.mode!r}")
+        self.pipe = MarkerPipeline(self.cfg)
+        self.pub_js = wros.create_pub(self, "joint_states")
+        self.pub_overlay = wros.create_pub(self, "camera/overlay") if p.get("overlay") else None
+        self.pub_diag = wros.create_pub(self, "/diagnostics")
+        self.source_kind = str(p.get("source", "topic"))
+        self.src = None
+        if self.source_kind == "topic":
+            self.sub = wros.create_sub(self, "camera/image_raw", self._on_image)
+        else:
+            from .sources import SourceError, open_source
+
+            try:
+                self.src = open_source(self.source_kind, path=str(p.get("path", "")),
+                                       device=str(p.get("device", "/dev/video0")), loop=bool(p.get("loop")),
+                                       **({"width": int(p["frame_width"]), "height": int(p["frame_height"]),
+                                           "fps": float(p["fps"]), "exposure": float(p["exposure"]),
+                                           "white_balance": float(p["white_balance"])}
+                                          if self.source_kind == "v4l2" else {}))
+            except SourceError as exc:
+                raise ConfigError(str(exc)) from exc
+            fps = float(p.get("fps", 20.0))
+            if not fps > 0:
+                raise ConfigError("fps must be > 0")
+            self.create_timer(1.0 / fps, self._on_timer)
+        self._stats_reset()
+        self.total_frames = 0
+        self._last_error = ""
+        self.create_timer(float(p.get("diagnostics_period", 1.0)), self._publish_diagnostics)
+        self.get_logger().info(f"wbrd_camera: source={self.source_kind} mode={self.mode} "
+                               f"overlay={bool(self.pub_overlay)} calibration={calib_file or '-'}")
+
+    # ------------------------------------------------------------------ frames
+    def _on_image(self, msg) -> None:
+        try:
+            rgb = image_to_rgb(msg)
+        except ValueError as exc:
+            self._error(str(exc))
+            rgb = None
+        self._handle(rgb, msg.header)
+
+    def _on_timer(self) -> None:
+        fr = self.src.read()
+        if fr is None:
+            self.get_logger().info("source finished", once=True)
+            return
+        rgb, t_cap = fr
+        from std_msgs.msg import Header
+
+        now = self.get_clock().now()
+        stamp = Time(nanoseconds=now.nanoseconds - int(max(time.time() - t_cap, 0.0) * 1e9),
+                     clock_type=now.clock_type)
+        self._handle(rgb, Header(stamp=stamp.to_msg(), frame_id="camera"))
+
+    def _handle(self, rgb: Optional[np.ndarray], header) -> None:
+        t0 = time.perf_counter()
+        angles = np.full(5, np.nan)
+        m = None
+        if rgb is not None:
+            try:
+                if self.mode == "literal":
+                    angles = literal_angles(rgb, self.cfg)[0]
+                else:
+                    m = self.pipe.process(rgb)
+                    angles = m.angles
+            except ValueError as exc:
+                self._error(str(exc))
+        self.pub_js.publish(wros.joint_state(header.stamp, position=angles))
+        dt = time.perf_counter() - t0
+        self.n_frames += 1
+        self.total_frames += 1
+        self.n_all_valid += int(np.all(np.isfinite(angles)))
+        self.n_valid_joints += int(np.count_nonzero(np.isfinite(angles)))
+        self.proc_ms.append(dt * 1e3)
+        try:
+            age = (self.get_clock().now() - Time.from_msg(header.stamp, clock_type=self.get_clock().clock_type))
+            self.age_ms.append(age.nanoseconds * 1e-6)
+        except (TypeError, ValueError):
+            pass
+        if self.pub_overlay is not None and rgb is not None and m is not None:
+            from .overlay import draw_overlay
+
+            self.pub_overlay.publish(rgb_to_image(draw_overlay(rgb, m), header))
+
+    def _error(self, text: str) -> None:
+        self._last_error = text
+        self.get_logger().error(text, throttle_duration_sec=2.0)
+
+    # ------------------------------------------------------------------ diagnostics
+    def _stats_reset(self) -> None:
+        self.n_frames = 0
+        self.n_all_valid = 0
+        self.n_valid_joints = 0
+        self.proc_ms = []
+        self.age_ms = []
+        self._t_stats = time.monotonic()
+
+    def _publish_diagnostics(self) -> None:
+        period = max(time.monotonic() - self._t_stats, 1e-6)
+        n = self.n_frames
+        rate = self.n_all_valid / n if n else 0.0
+        vals = {
+            "source": self.source_kind, "mode": self.mode, "frames": self.total_frames,
+            "fps": f"{n / period:.2f}",
+            "detection_rate": f"{rate:.3f}",
+            "valid_joint_fraction": f"{self.n_valid_joints / (5 * n):.3f}" if n else "0",
+            "processing_ms_median": f"{np.median(self.proc_ms):.3f}" if self.proc_ms else "nan",
+            "latency_ms_median": f"{np.median(self.age_ms):.3f}" if self.age_ms else "nan",
+            "full_frame_searches": self.pipe.full_frames,
+            "last_error": self._last_error,
+        }
+        if n == 0:
+            level, msg = DiagnosticStatus.WARN, "no frames"
+        elif rate >= 0.9:
+            level, msg = DiagnosticStatus.OK, "tracking"
+        elif rate > 0.0:
+            level, msg = DiagnosticStatus.WARN, "some joints not trusted"
+        else:
+            level, msg = DiagnosticStatus.ERROR, "no complete chain seen"
+        self.pub_diag.publish(wros.diagnostic_array(self, level, msg, vals))
+        self._stats_reset()
+
+    def close(self) -> None:
+        if self.src is not None:
+            self.src.close()
 
 
 def main(args=None):
-    raise SystemExit(main_for("wbrd_camera", args=args))
+    raise SystemExit(wros.spin_node(CameraNode, args=args))
 
 
 if __name__ == "__main__":

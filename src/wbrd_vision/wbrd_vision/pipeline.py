@@ -1,0 +1,299 @@
+"""The marker pipeline: one RGB frame in, five joint angles (NaN = not trusted) out.
+
+Paper Algorithm 1 done as intended (see wbrd_vision.detect and wbrd_vision.chain for what
+differs from the printed algorithm and why). Per frame:
+
+1. **Tracking** (after a good frame): each marker is searched in a small window around its
+   last position (``tracking.window_factor`` x marker diameter); the previous chain
+   assignment is kept and only re-checked against the link lengths.
+2. **Full frame** (first frame, tracking lost, a tracked assignment that no longer fits, or
+   every ``tracking.reacquire_every`` frames while a marker is missing): HSV detection on a
+   downscaled frame, refinement at full resolution, blob rejection, chain assignment.
+3. Undistortion of the 7 centroids and the optional plane homography (wbrd_vision.calibration).
+4. A single hidden interior marker is rebuilt from its two neighbours and the link lengths
+   (two-circle intersection, solution chosen by continuity: joint k keeps the sign of its
+   last known angle); its
+   joints are NaN if the choice is ambiguous or the predicted error is above
+   ``chain.rebuild_max_err_deg`` (a nearly straight chain makes the intersection ill-posed).
+5. ``theta_j = side * wrap(T_{j+1} - T_j) - zero_offset_j``; a joint is valid only if both of
+   its links are seen (or rebuilt) and fit the link lengths.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from statistics import median
+from typing import List, Optional
+
+import numpy as np
+
+from . import calibration as calib_mod
+from .chain import N_MARKERS, ChainFit, decide_side, evaluate, fit_chain, joint_angles, rebuild_marker
+from .detect import Blob, Segmenter, reject_by_area
+from .params import VisionConfig
+
+
+@dataclass
+class Measurement:
+    angles: np.ndarray                      # (5,) rad, contract sign, NaN = invalid
+    points: np.ndarray                      # (7,) x 2 image px (NaN = not seen; rebuilt ones included)
+    rebuilt: np.ndarray                     # (7,) bool
+    side: Optional[int]                     # +1 camera sees the robot's right side, -1 the left, None unknown
+    scale: float                            # work units per m (px/m without homography)
+    mode: str                               # "full" | "track" | "literal"
+    blobs: List[Blob] = field(default_factory=list)
+
+    @property
+    def valid(self) -> np.ndarray:
+        return np.isfinite(self.angles)
+
+    @property
+    def seen(self) -> np.ndarray:
+        return np.isfinite(self.points[:, 0]) & ~self.rebuilt
+
+
+def check_image(rgb) -> np.ndarray:
+    """A clear error for anything that is not an HxWx3 uint8 image."""
+    if not isinstance(rgb, np.ndarray) or rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
+        desc = getattr(rgb, "shape", type(rgb).__name__)
+        raise ValueError(f"expected an HxWx3 uint8 RGB image, got {desc} "
+                         f"{getattr(rgb, 'dtype', '')}")
+    if rgb.shape[0] < 16 or rgb.shape[1] < 16:
+        raise ValueError(f"image too small: {rgb.shape[1]}x{rgb.shape[0]}")
+    return rgb
+
+
+class MarkerPipeline:
+    """Stateful (tracking, continuity) marker pipeline. ``process(rgb)`` per frame."""
+
+    def __init__(self, cfg: VisionConfig, tracking: Optional[bool] = None):
+        self.cfg = cfg
+        self.seg = Segmenter(cfg)
+        pal = cfg.palette
+        self.seq = np.array([pal.index(c) for c in cfg.colours])
+        self.tracking = bool(cfg.tracking["enabled"]) if tracking is None else tracking
+        self.reset()
+
+    def reset(self) -> None:
+        self.last_img = np.full((N_MARKERS, 2), np.nan)
+        self.vel = np.zeros((N_MARKERS, 2))          # px/frame, for the tracking windows
+        self.last_work = np.full((N_MARKERS, 2), np.nan)
+        self.age = np.full(N_MARKERS, 10 ** 6)
+        self.last_angle = np.full(5, np.nan)         # last known joint angles (no offsets), rad
+        self.angle_age = np.full(5, 10 ** 6)
+        self.ref_area: Optional[float] = None
+        self.scale: Optional[float] = None
+        self.side: Optional[int] = None
+        self.since_full = 0
+        self._incomplete_full = 0
+        self._track_ok = False
+        self.frames = 0
+        self.full_frames = 0
+
+    # ------------------------------------------------------------------ API
+    def process(self, rgb: np.ndarray) -> Measurement:
+        check_image(rgb)
+        self.frames += 1
+        m = None
+        if self.tracking and self._track_ok:
+            before = self._snapshot()
+            m = self._track(rgb)
+            if m is not None and not np.all(m.seen) and (
+                    self._incomplete_full == 0 or self.since_full >= int(self.cfg.tracking["reacquire_every"])):
+                # a marker left its window (fast motion) or is hidden: search the same frame in
+                # full; while full searches keep missing it too (occlusion), only every N frames
+                tracked = self._snapshot()
+                self._restore(before)
+                self.full_frames += 1
+                full = self._full(rgb)
+                self._incomplete_full = 0 if np.all(full.seen) else self._incomplete_full + 1
+                if full.seen.sum() < m.seen.sum():
+                    self._restore(tracked)
+                else:
+                    m = full
+        if m is None:
+            self.full_frames += 1
+            m = self._full(rgb)
+            self._incomplete_full = 0 if np.all(m.seen) else self._incomplete_full + 1
+        return m
+
+    def _snapshot(self):
+        return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()
+                if k in self._STATE}
+
+    def _restore(self, saved) -> None:
+        self.__dict__.update(saved)
+
+    _STATE = ("last_img", "vel", "last_work", "age", "last_angle", "angle_age", "ref_area", "scale",
+              "side", "since_full", "_track_ok", "_incomplete_full")
+
+    # ------------------------------------------------------------------ stages
+    def _diameter(self, width: int) -> float:
+        if self.ref_area is not None:
+            return 2.0 * np.sqrt(self.ref_area / np.pi)
+        return self.seg.expected_diameter(width)
+
+    def _full(self, rgb: np.ndarray) -> Measurement:
+        self.since_full = 0
+        blobs = self.seg.detect(rgb, self.ref_area)
+        ref = reject_by_area(blobs, self.ref_area, self.cfg)
+        if self.ref_area is None and ref is not None:
+            # first frame: a median over clutter could be off; re-check against the areas of
+            # the most disc-like set (the median of the accepted ones)
+            ok = [b for b in blobs if not b.reason]
+            ref = float(median([b.area for b in ok])) if ok else ref
+        cands = [b for b in blobs if not b.reason]
+        # keep the best few per colour (area closest to the reference)
+        extra = int(self.cfg.blobs["max_per_colour_extra"])
+        kept: List[Blob] = []
+        for c in range(len(self.cfg.palette)):
+            group = [b for b in cands if b.colour == c]
+            if ref:
+                group.sort(key=lambda b: abs(np.log(b.area / ref)))
+            limit = int(np.sum(self.seq == c)) + extra
+            for b in group[limit:]:
+                b.reason = "surplus"
+            kept.extend(group[:limit])
+        xy = np.array([[b.x, b.y] for b in kept]).reshape(-1, 2)
+        col = np.array([b.colour for b in kept], dtype=int)
+        work = calib_mod.to_work(xy, self.cfg.calibration) if len(xy) else xy
+        fit = fit_chain(work, col, self.cfg, self._scale_prior(ref), len(self.cfg.palette))
+        if fit is not None and fit.rivals:
+            fit = self._resolve(fit, xy)
+        return self._finish(fit, xy, kept, blobs, "full", ref)
+
+    def _track(self, rgb: np.ndarray) -> Optional[Measurement]:
+        self.since_full += 1
+        h, w = rgb.shape[:2]
+        d = self._diameter(w)
+        half = max(4, int(round(self.cfg.tracking["window_factor"] * d)))
+        ref = self.ref_area
+        area_range = (0.3 * ref, 3.0 * ref) if ref else None
+        blobs: List[Blob] = []
+        index = np.full(N_MARKERS, -1)
+        max_age = int(self.cfg.tracking["reacquire_every"])
+        for p in range(N_MARKERS):
+            if self.age[p] > max_age or not np.isfinite(self.last_img[p, 0]):
+                continue
+            x, y = self.last_img[p] + self.vel[p] * (self.age[p] + 1)   # constant-velocity prediction
+            r = self.seg.refine(rgb, int(self.seq[p]), x, y, half, area_range)
+            if r is not None:
+                blobs.append(Blob(int(self.seq[p]), r[0], r[1], r[2]))
+                index[p] = len(blobs) - 1
+        reject_by_area(blobs, ref, self.cfg)
+        for p in range(N_MARKERS):
+            if index[p] >= 0 and blobs[index[p]].reason:
+                index[p] = -1
+        if np.count_nonzero(index >= 0) < 5:
+            return None
+        xy = np.array([[b.x, b.y] for b in blobs]).reshape(-1, 2)
+        work = calib_mod.to_work(xy, self.cfg.calibration)
+        fit = evaluate(index, work, self.cfg, self._scale_prior(ref))
+        if fit is None:
+            return None
+        return self._finish(fit, xy, blobs, blobs, "track", ref)
+
+    def _resolve(self, fit: ChainFit, xy: np.ndarray) -> Optional[ChainFit]:
+        """Several assignments fit equally well: take the one closest to the last known
+        marker positions, if that is clear; otherwise none (all joints NaN)."""
+        known = (self.age <= int(self.cfg.tracking["reacquire_every"])) & np.isfinite(self.last_img[:, 0])
+        options = [(fit.index, fit.points, fit.scale, fit.residuals)] + fit.rivals
+        if not np.any(known):
+            return None
+        dists = []
+        for index, *_ in options:
+            p = np.full((N_MARKERS, 2), np.nan)
+            p[index >= 0] = xy[index[index >= 0]]
+            both = known & (index >= 0)
+            dists.append(float(np.mean(np.hypot(*(p[both] - self.last_img[both]).T))) if np.any(both) else np.inf)
+        order = np.argsort(dists)
+        d0 = dists[order[0]]
+        d1 = dists[order[1]] if len(order) > 1 else np.inf
+        if not np.isfinite(d0) or d0 > 0.5 * d1:
+            return None
+        index, pts, scale, res = options[order[0]]
+        return ChainFit(points=pts, index=index, scale=scale, cost=fit.cost, residuals=res)
+
+    def _scale_prior(self, ref_area: Optional[float]) -> Optional[float]:
+        if self.scale is not None:
+            return self.scale
+        if self.cfg.calibration.homography is not None:
+            return 1.0
+        if ref_area:
+            return float(np.sqrt(ref_area / np.pi) / self.cfg.marker_radius)
+        return None
+
+    def _finish(self, fit: Optional[ChainFit], xy: np.ndarray, cands: List[Blob], blobs: List[Blob],
+                mode: str, ref: Optional[float]) -> Measurement:
+        cfg = self.cfg
+        nan5 = np.full(5, np.nan)
+        self.age += 1
+        if fit is None:
+            self._track_ok = False
+            if self.age.min() > 50:          # long lost: forget the scale prior too
+                self.scale = None
+            return Measurement(nan5, np.full((N_MARKERS, 2), np.nan), np.zeros(N_MARKERS, bool), self.side,
+                               float("nan"), mode, blobs)
+        pts_img = np.full((N_MARKERS, 2), np.nan)
+        seen = fit.index >= 0
+        pts_img[seen] = xy[fit.index[seen]]
+        work = fit.points.copy()
+        side = decide_side(work, fit.scale, cfg.link_lengths, self.side)
+        rebuilt = np.zeros(N_MARKERS, bool)
+        # ---- rebuild a single hidden interior marker
+        if cfg.chain["rebuild"] and side is not None:
+            # noise model from this frame's own link residuals: per-link relative error
+            # e_i ~ sqrt(2) sigma_c / (s L) along the link; floors from config
+            res = fit.residuals[np.isfinite(fit.residuals)]
+            n_links = max(res.size, 1)
+            near = pts_img[np.flatnonzero(seen)[0]] if np.any(seen) else np.zeros(2)
+            px = calib_mod.work_units_per_px(cfg.calibration, near)
+            lbar = fit.scale * float(np.mean(cfg.link_lengths))
+            rms = float(np.sqrt(np.sum(res ** 2) / max(res.size - 1, 1))) if res.size >= 2 else 0.0
+            cs = max(rms * lbar / np.sqrt(2.0), cfg.chain["centroid_sigma_px"] * px)
+            rel = max(rms, np.sqrt(2.0) * cs / lbar) / np.sqrt(n_links)
+            area = np.full(N_MARKERS, np.nan)
+            area[seen] = [cands[i].area for i in fit.index[seen]]
+            full = area >= cfg.chain["rebuild_neighbour_area"] * (ref or np.nanmedian(area))
+            for k in range(1, N_MARKERS - 1):
+                if seen[k] or not (seen[k - 1] and seen[k + 1]):
+                    continue
+                if not (full[k - 1] and full[k + 1]):
+                    continue  # a partly hidden neighbour's centroid is biased; the rebuild amplifies it
+                prev = self.last_angle[k - 1] if self.angle_age[k - 1] <= cfg.chain["rebuild_max_age"] else None
+                if prev is not None and not np.isfinite(prev):
+                    prev = None
+                p, err = rebuild_marker(work, k, fit.scale, cfg, rel, cs, prev, side)
+                if p is not None and err <= cfg.chain["rebuild_max_err_deg"]:
+                    work[k] = p
+                    rebuilt[k] = True
+                    pts_img[k] = calib_mod.from_work(p[None, :], cfg.calibration)[0]
+        if side is None:
+            angles = nan5
+            raw = nan5
+        else:
+            raw = joint_angles(work, side)
+            angles = raw - cfg.calibration.zero_offsets
+        self.angle_age += 1
+        ok = np.isfinite(raw)
+        self.last_angle[ok] = raw[ok]
+        self.angle_age[ok] = 0
+        # ---- state for the next frame
+        have = np.isfinite(work[:, 0])
+        self.last_work[have] = work[have]
+        upd = have & np.isfinite(pts_img[:, 0])
+        if mode != "track":
+            self.vel[:] = 0.0      # a full-frame search may have jumped: no motion model across it
+        step = upd & (self.age <= 1) & np.isfinite(self.last_img[:, 0]) & (mode == "track")
+        self.vel[step] = 0.5 * self.vel[step] + 0.5 * (pts_img[step] - self.last_img[step]) / np.maximum(
+            self.age[step, None], 1)
+        self.vel[~upd] *= 0.5
+        self.last_img[upd] = pts_img[upd]
+        self.age[have] = 0
+        areas = [cands[i].area for i in fit.index[seen]]
+        if areas:
+            a = float(median(areas))
+            self.ref_area = a if self.ref_area is None else 0.7 * self.ref_area + 0.3 * a
+        self.scale = fit.scale
+        self.side = side
+        self._track_ok = int(np.count_nonzero(seen)) >= 4
+        return Measurement(angles, pts_img, rebuilt, side, fit.scale, mode, blobs)

@@ -1,0 +1,127 @@
+"""wbrd_camera as its own process over DDS (topic source): one joint_states per image with the
+image's stamp (also all-NaN for an undecodable image), overlay, diagnostics, clean exit."""
+import math
+
+import numpy as np
+import pytest
+
+from graph_util import NodeProcess, RosHarness, wait_for
+from twin_render import TwinCamera
+
+DOMAIN = 80
+
+
+@pytest.mark.graph
+def test_node_publishes_one_stamped_joint_state_per_image(tmp_path):
+    from builtin_interfaces.msg import Time
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import Image, JointState
+    from wbrd_common import ros as wros
+
+    cam = TwinCamera()
+    q = np.radians([-20.0, 0.0, 40.0, 0.0, -20.0])
+    rgb = cam.render(q)
+    cam.close()
+    node = NodeProcess("wbrd_vision", "wbrd_camera",
+                       ["--ros-args", "-r", "__ns:=/wbrd", "-p", "overlay:=true", "-p", "diagnostics_period:=0.5"],
+                       DOMAIN, tmp_path)
+    ros = RosHarness(DOMAIN)
+    try:
+        got, overlays, diags = [], [], []
+        pub = wros.create_pub(ros.node, "camera/image_raw")
+        sub = wros.create_sub(ros.node, "joint_states", got.append)
+        sub2 = wros.create_sub(ros.node, "camera/overlay", overlays.append)
+        sub3 = ros.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+        wait_for(lambda: pub.get_subscription_count() >= 1 and sub.get_publisher_count() >= 1
+                 and sub2.get_publisher_count() >= 1, 30, ros.spin, f"matching\n{node.log()}")
+
+        def image(sec, data=rgb, enc="rgb8"):
+            m = Image()
+            m.header.stamp = Time(sec=sec, nanosec=345)
+            m.height, m.width = data.shape[:2]
+            m.encoding = enc
+            m.step = m.width * (3 if enc == "rgb8" else 1)
+            m.data = data.tobytes()
+            return m
+
+        pub.publish(image(12))
+        wait_for(lambda: len(got) >= 1, 20, ros.spin, f"joint_states\n{node.log()}")
+        js = got[0]
+        assert isinstance(js, JointState)
+        assert (js.header.stamp.sec, js.header.stamp.nanosec) == (12, 345)
+        assert list(js.name) == [f"joint_{i}" for i in range(1, 6)]
+        assert np.degrees(np.asarray(js.position)) == pytest.approx(np.degrees(q), abs=1.5)
+        # an image the node cannot use still gets its (all-NaN) answer, with its stamp
+        pub.publish(image(13, rgb[..., 0].copy(), "mono8"))
+        wait_for(lambda: len(got) >= 2, 20, ros.spin, "NaN joint_states")
+        assert got[1].header.stamp.sec == 13 and all(math.isnan(x) for x in got[1].position)
+        for s in range(14, 19):                  # lock-step, as with the twin: frame, answer, frame
+            pub.publish(image(s))
+            wait_for(lambda: len(got) >= s - 11, 20, ros.spin, "one joint_states per frame")
+        for _ in range(10):
+            ros.spin(0.05)
+        assert [m.header.stamp.sec for m in got] == list(range(12, 19))
+        wait_for(lambda: overlays and diags and any(
+            kv.key == "detection_rate" for d in diags for st in d.status for kv in st.values), 20, ros.spin,
+            "overlay + diagnostics")
+        assert overlays[0].header.stamp.sec == 12 and overlays[0].encoding == "rgb8"
+        assert node.proc.poll() is None, node.log()
+    finally:
+        ros.close()
+        rc = node.stop()
+    assert rc == 0, node.log()
+
+
+@pytest.mark.graph
+def test_node_folder_source_with_calibration_file(tmp_path):
+    """source=folder (looping): joint_states stamped at capture (increasing), the calibration
+    file's zero offsets applied."""
+    import cv2
+    from wbrd_common import ros as wros
+    from wbrd_vision.calibration import write_calibration
+
+    cam = TwinCamera()
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    q = np.radians([-10.0, 5.0, 20.0, -5.0, -10.0])
+    for i in range(4):
+        cv2.imwrite(str(folder / f"f{i}.png"), cv2.cvtColor(cam.render(q), cv2.COLOR_RGB2BGR))
+    cam.close()
+    calib = tmp_path / "calib.yaml"
+    write_calibration(calib, {"zero_offsets_deg": [1.0, 2.0, 3.0, 4.0, 5.0]})
+    node = NodeProcess("wbrd_vision", "wbrd_camera",
+                       ["--ros-args", "-r", "__ns:=/wbrd", "-p", "source:=folder", "-p", f"path:={folder}",
+                        "-p", "fps:=10.0", "-p", "loop:=true", "-p", f"calibration_file:={calib}"], DOMAIN + 1, tmp_path)
+    ros = RosHarness(DOMAIN + 1)
+    try:
+        got = []
+        wros.create_sub(ros.node, "joint_states", got.append)
+        wait_for(lambda: len(got) >= 6, 30, ros.spin, f"joint_states from the folder\n{node.log()}")
+        t = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got]
+        assert np.all(np.diff(t) > 0)
+        want = np.degrees(q) - [1.0, 2.0, 3.0, 4.0, 5.0]
+        assert np.degrees(np.asarray(got[-1].position)) == pytest.approx(want, abs=1.5)
+    finally:
+        ros.close()
+        rc = node.stop()
+    assert rc == 0, node.log()
+
+
+def test_image_message_conversion():
+    """sensor_msgs/Image <-> numpy without cv_bridge: encodings, row padding, bad input."""
+    from sensor_msgs.msg import Image
+    from wbrd_vision.camera_node import image_to_rgb, rgb_to_image
+
+    rgb = np.random.default_rng(0).integers(0, 255, (5, 7, 3), dtype=np.uint8)
+    msg = rgb_to_image(rgb, Image().header)
+    assert msg.encoding == "rgb8" and np.array_equal(image_to_rgb(msg), rgb)
+    pad = Image(height=5, width=7, encoding="bgr8", step=24)
+    pad.data = np.pad(rgb[..., ::-1], ((0, 0), (0, 1), (0, 0))).reshape(5, 24).tobytes()
+    assert np.array_equal(image_to_rgb(pad), rgb)
+    rgba = Image(height=5, width=7, encoding="rgba8", step=28)
+    rgba.data = np.dstack([rgb, np.full((5, 7), 255, np.uint8)]).tobytes()
+    assert np.array_equal(image_to_rgb(rgba), rgb)
+    with pytest.raises(ValueError, match="encoding"):
+        image_to_rgb(Image(height=5, width=7, encoding="mono8", step=7, data=bytes(35)))
+    with pytest.raises(ValueError, match="do not fit"):
+        image_to_rgb(Image(height=5, width=7, encoding="rgb8", step=21, data=bytes(20)))
