@@ -1,5 +1,5 @@
 # Bridge node (wbrd_bridge / wbrd_bridge): RS-232 link to the TI TIVA TM4C1294.
-wbrd_bridge:
+/**/wbrd_bridge:
   ros__parameters:
     port: /dev/ttyUSB0           # serial device (or a pyserial URL); the graph script's --port
     baud: 115200

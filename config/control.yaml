@@ -3,7 +3,7 @@
 # certified gains (Remark 4, Theorem 1). Arrays are per joint in BODY numbering
 # (joint_1 rear .. joint_5 front); the controller converts to the anchored numbering
 # of each mode internally. Units: rad/s for bandwidths, s for times, deg where named _deg.
-wbrd_controller:
+/**/wbrd_controller:
   ros__parameters:
     controller: hadrc            # hadrc | pd | pid
     adaptive: true               # eq. 48 adaptive K_a (bounded, with leakage)

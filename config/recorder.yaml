@@ -1,5 +1,5 @@
 # MCAP recorder (wbrd_bag / wbrd_recorder).
-wbrd_recorder:
+/**/wbrd_recorder:
   ros__parameters:
     output_dir: bags/runs
     flush_period: 1.0            # s; a killed recorder loses at most this much

@@ -1,6 +1,6 @@
 # Twin node (wbrd_sim / wbrd_sim). The sim issue fills the plant sections; the camera
 # section is shared with the vision tests (the twin's camera is the vision node's input).
-wbrd_sim:
+/**/wbrd_sim:
   ros__parameters:
     measurement: image           # image | joint_states (bypass vision: noisy ground truth)
     camera:

@@ -1,7 +1,7 @@
 # Camera node (wbrd_vision / wbrd_camera): marker-centroid joint angles (paper Algorithm 1
 # done right). The pipeline (wbrd_vision.pipeline) and the tests read these values; the node
 # declares them as ROS parameters. Marker layout and link lengths come from robot.yaml.
-wbrd_camera:
+/**/wbrd_camera:
   ros__parameters:
     # ------------------------------------------------------------------ node
     source: topic                # topic (twin image, camera/image_raw) | v4l2 | video | folder

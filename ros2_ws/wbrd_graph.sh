@@ -4,8 +4,8 @@
 #   ros2_ws/wbrd_graph.sh [MODE] [options]
 #
 # Each node is started as
-#   ros2 run <pkg> <exe> --ros-args -r __ns:=/wbrd --params-file config/robot.yaml \
-#       --params-file config/<node>.yaml [--params-file EXTRA] [-p ...]
+#   ros2 run <pkg> <exe> --ros-args -r __ns:=/wbrd --params-file config/<node>.yaml \
+#       --params-file config/robot.yaml [--params-file EXTRA] [-p ...]
 # where `ros2` is on PATH (a full ROS 2 Jazzy install with this workspace sourced), and
 # otherwise as the identical installed executable <prefix>/lib/<pkg>/<exe> with the same
 # arguments (prefix = $WBRD_PREFIX, else the project's .venv; that is where pip-only
@@ -35,7 +35,7 @@ modes:
 options:
   --controller hadrc|pd|pid   control law (default: config/control.yaml)
   --cycles N                  gait cycles (default: config/control.yaml)
-  --scenario FILE             twin scenario params file (sim)
+  --scenario FILE|NAME        twin scenario: a params file, or a name in config/scenarios/ (sim)
   --measurement image|joint_states
                               sim: camera images through the vision node (default), or
                               noisy ground truth straight to the controller
@@ -44,7 +44,8 @@ options:
   --video-device DEV          hw: V4L2 camera (default /dev/video0)
   --bag DIR                   replay: bag folder (required in replay mode)
   --rate R                    replay: playback speed factor (default 1.0)
-  --params FILE               extra params file for every node (repeatable)
+  --params FILE               extra params file for every node (repeatable); key sections
+                              "/**/<node name>:" since the nodes run in namespace /wbrd
   --no-record                 do not start the MCAP recorder
   --bag-dir DIR               where the recorder writes (default bags/runs)
   --domain ID                 ROS_DOMAIN_ID (default: \$ROS_DOMAIN_ID, else a random one per run)
@@ -102,7 +103,11 @@ if [[ "$MODE" == replay ]]; then
   [[ -n "$BAG" ]] || die_usage "replay mode needs --bag DIR"
   [[ -e "$BAG" ]] || die_usage "bag '$BAG' does not exist"
 fi
-for f in ${SCENARIO:+"$SCENARIO"} ${EXTRA[@]+"${EXTRA[@]}"}; do
+if [[ -n "$SCENARIO" && ! -f "$SCENARIO" ]]; then
+  [[ -f "$CONFIG/scenarios/$SCENARIO.yaml" ]] || die_usage "scenario '$SCENARIO' is neither a file nor a name in $CONFIG/scenarios/"
+fi
+[[ -z "$SCENARIO" || ! -f "$SCENARIO" ]] || SCENARIO="$(cd "$(dirname "$SCENARIO")" && pwd)/$(basename "$SCENARIO")"
+for f in ${EXTRA[@]+"${EXTRA[@]}"}; do
   [[ -f "$f" ]] || die_usage "params file '$f' does not exist"
 done
 if [[ -z "$DOMAIN" ]]; then DOMAIN=$(( (RANDOM % 100) + 1 )); fi
@@ -139,7 +144,11 @@ node_cmd() {  # pkg exe node_config_file [-p k:=v ...]
     fi
     cmd=("$path")
   fi
-  cmd+=(--ros-args -r "__ns:=$NS" --params-file "$CONFIG/robot.yaml" --params-file "$CONFIG/$own")
+  # Order matters (rclpy applies parameter sections in the order their keys first appear,
+  # and `-p` lands in the "/**" section): the node's own file ("/**/<node>") first, then
+  # robot.yaml ("/**"), then extra files, then -p. So: extra files override the config
+  # files, and -p overrides everything.
+  cmd+=(--ros-args -r "__ns:=$NS" --params-file "$CONFIG/$own" --params-file "$CONFIG/robot.yaml")
   for f in ${EXTRA[@]+"${EXTRA[@]}"}; do cmd+=(--params-file "$f"); done
   cmd+=("$@")
   printf '%q ' "${cmd[@]}"
@@ -212,7 +221,7 @@ case "$MODE" in
       start_node wbrd_camera wbrd_vision wbrd_camera vision.yaml "${SIM_TIME[@]}" -p source:=topic
     fi
     SIM_ARGS=(-p "measurement:=$MEASUREMENT" -p "real_time_factor:=$REALTIME")
-    [[ -n "$SCENARIO" ]] && SIM_ARGS+=(--params-file "$SCENARIO")
+    [[ -n "$SCENARIO" ]] && SIM_ARGS+=(-p "scenario:=$SCENARIO")
     start_node wbrd_sim wbrd_sim wbrd_sim sim.yaml "${SIM_ARGS[@]}"
     ;;
   hw)

@@ -42,8 +42,10 @@ def executable(pkg: str, exe: str) -> Path:
 
 
 def node_args(node_config: str, *extra: str) -> List[str]:
-    return ["--ros-args", "-r", f"__ns:={NS}", "--params-file", str(CONFIG / "robot.yaml"),
-            "--params-file", str(CONFIG / node_config), *extra]
+    """As the graph script starts a node: its own file first, then robot.yaml, then -p
+    overrides (this order makes -p win over the files, see ros2_ws/wbrd_graph.sh)."""
+    return ["--ros-args", "-r", f"__ns:={NS}", "--params-file", str(CONFIG / node_config),
+            "--params-file", str(CONFIG / "robot.yaml"), *extra]
 
 
 class NodeProcess:

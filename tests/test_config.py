@@ -62,3 +62,32 @@ def test_declared_parameters_come_from_config_and_overrides_win(tmp_path):
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+@pytest.mark.parametrize("extra,p,want", [
+    ([], [], "config"), (["extra"], [], 2), ([], ["-p", "flush_period:=5.0"], 5.0),
+    (["extra"], ["-p", "flush_period:=5.0"], 5.0)])
+def test_params_files_reach_nodes_in_the_namespace(tmp_path, extra, p, want):
+    """The config sections are keyed /**/<node>, so ROS applies them inside /wbrd; in the
+    graph script's order an extra file overrides the config files and -p overrides all."""
+    import rclpy
+
+    from graph_util import node_args
+
+    f = tmp_path / "extra.yaml"
+    f.write_text("/**/wbrd_recorder:\n  ros__parameters:\n    flush_period: 2.0\n")
+    args = node_args("recorder.yaml")[3:]  # drop --ros-args -r __ns
+    args = ["x", "--ros-args", *args] + sum((["--params-file", str(f)] for _ in extra), []) + p
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=args, domain_id=99)
+    try:
+        node = rclpy.create_node("wbrd_recorder", namespace="/wbrd", context=ctx)
+        node.declare_parameter("flush_period", -1.0)
+        node.declare_parameter("robot.link_lengths", [0.0])
+        if want == "config":
+            want = cfg.load_node_params("wbrd_recorder")["flush_period"]
+        assert node.get_parameter("flush_period").value == want
+        assert list(node.get_parameter("robot.link_lengths").value) == cfg.load_robot().link_lengths.tolist()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)

@@ -1,7 +1,7 @@
 # Twin scenario: external torque pulses (a hand pushing a link, a cable snagging) at random
 # (Poisson, 0.5 per s, 0.4 N m for 0.1 s, seeded), one scheduled pulse on joint 3 at t = 2 s,
 # measurement noise on the bypass joint_states and on the camera image, 10 ms command latency.
-wbrd_sim:
+/**/wbrd_sim:
   ros__parameters:
     seed: 7
     latency: 0.01

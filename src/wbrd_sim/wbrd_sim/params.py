@@ -1,7 +1,7 @@
 """The twin's parameters as plain data (no rclpy).
 
 ``load_sim_params(scenario)`` = config/robot.yaml + config/sim.yaml + an optional scenario
-file (``config/scenarios/*.yaml``, ROS params YAML keyed ``wbrd_sim:``; later files win, so
+file (``config/scenarios/*.yaml``, ROS params YAML keyed ``/**/wbrd_sim:``; later files win, so
 a scenario overrides any parameter, including the ``motor``/``robot`` facts of the plant).
 The node receives the same nested dict from its declared ROS parameters.
 """
