@@ -32,6 +32,18 @@ from pathlib import Path
 import numpy as np
 
 from wbrd_common.config import load_node_params, load_robot
+
+# The observer bandwidth is a property of the sensor: this scenario measures with 0.002 rad
+# (0.11 deg) noise, for which 30 rad/s is right; config/control.yaml's default (15 rad/s)
+# is tuned for the twin's camera (~0.5 deg noise and bias at 320x240). The observer (and so
+# its velocity estimate) is shared by H-ADRC, PD and PID, so all three get the same one.
+OBSERVER_BANDWIDTH = 30.0
+
+
+def with_observer_bandwidth(params, wo):
+    params = copy.deepcopy(params)
+    params["hadrc"]["wo"] = [float(wo)] * 5
+    return params
 from wbrd_control.simulate import walk
 
 
@@ -80,10 +92,13 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--out", type=Path, default=None, help="directory for PNG plots")
     ap.add_argument("--quick", action="store_true", help="small sweep (for a smoke test)")
+    ap.add_argument("--wo", type=float, default=OBSERVER_BANDWIDTH,
+                    help="observer bandwidth (rad/s) for ALL controllers, matched to this "
+                         "scenario's sensor noise (default %(default)s)")
     args = ap.parse_args(argv)
     t0 = time.time()
     robot = load_robot()
-    base = load_node_params("wbrd_controller")
+    base = with_observer_bandwidth(load_node_params("wbrd_controller"), args.wo)
     if args.quick:
         pd_grid = [(1.0, 0.02)]
         pid_grid = [(1.0, 0.02, 8.0)]

@@ -32,6 +32,10 @@
       target_a: flat             # rear pump holds: the chain extends, the front end moves +x
       target_b: arch             # front pump holds: the chain contracts, the rear end moves +x
       start_phase: auto          # auto | a | b (auto: the phase whose target is farther)
+      # Touch-down search (gait.py): reference final and tracked but the free end not on the
+      # floor (camera bias) -> lower it (end link level) at this rate, at most this far.
+      touchdown_rate_deg: 4.0    # deg/s on the two joints next to the free end
+      touchdown_max_deg: 10.0    # deg
     supervisor:
       sw_star: 0.05              # rad, guard ||Delta|| <= SW* (checked once the reference is final)
       ts: 9.0                    # s, a phase must reach its guard within Ts (time-out -> safe stop)
@@ -42,7 +46,7 @@
       p: 1                       # disturbance chain order (0 = classic 3-state ESO)
       gain_design: bandwidth     # bandwidth | riccati
       wc: [8.0, 8.0, 8.0, 8.0, 8.0]        # controller bandwidth, rad/s (K_a = wc^2, K_b = 2 wc)
-      wo: [30.0, 30.0, 30.0, 30.0, 30.0]   # observer bandwidth, rad/s (all poles at -wo, ZOH)
+      wo: [15.0, 15.0, 15.0, 15.0, 15.0]   # observer bandwidth, rad/s (all poles at -wo, ZOH); 15 not 30: camera angles carry ~0.5 deg noise and bias at 320x240
       # riccati design weights (gain_design: riccati), scaled coordinates
       q_ctrl: [1.0, 1.0]         # LQR state weights [Delta_a, Delta_b] (time scaled by wc)
       r_ctrl: 1.0

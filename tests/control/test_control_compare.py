@@ -15,7 +15,11 @@ from wbrd_common.config import load_node_params, load_robot
 from wbrd_control.simulate import walk
 
 ROBOT = load_robot()
+# The planar scenario's sensor noise is 0.002 rad: the observer bandwidth matched to it is
+# benchmarks/control_compare.py's (30 rad/s, for all three controllers), not the camera-tuned
+# default of config/control.yaml.
 BASE = load_node_params("wbrd_controller")
+BASE["hadrc"]["wo"] = [30.0] * 5
 
 
 def _rms(res):

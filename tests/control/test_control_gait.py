@@ -22,6 +22,9 @@ from wbrd_control.simulate import walk
 
 ROBOT = load_robot()
 PARAMS = load_node_params("wbrd_controller")
+# the planar walk measures with 0.002 rad noise: the observer matched to it (as in
+# benchmarks/control_compare.py), not the camera-tuned default of config/control.yaml
+PARAMS["hadrc"]["wo"] = [30.0] * 5
 PLAN = GaitPlan.from_params(PARAMS["gait"])
 
 

@@ -318,11 +318,16 @@ class WbrdController:
         else:
             bdist = float(gap[valid].min()) if valid.any() else np.inf
         free_on_floor = self._free_end_on_floor(contact)
+        if (self.sup.state in ("a", "b") and self.phase is not None and self.phase.done(t)
+                and free_on_floor is False and dn <= self.sup.cfg.sw_star
+                and self.phase.start_touchdown(t)):
+            self.sup.note(t, f"reference final, ||Delta|| = {dn:.4f} <= SW*, free end not on the "
+                             "floor: touch-down search")
         state_before = self.sup.state
         tr = self.sup.update(t, dn, self.phase is not None and self.phase.done(t), free_on_floor, bdist)
         if tr is not None:
             if tr.new == "switching" and self.phase is not None:
-                self.phase = self.phase.hold()
+                self.phase = self.phase.hold(t)
             elif tr.old == "switching" and tr.new in ("a", "b"):
                 self._renumber_to(tr.new)
                 m, obs = self.mode, self.obs[self.mode]

@@ -20,11 +20,21 @@ only when the chain EXTENDS (arch -> flat); with the front anchored the rear end
 "the reference trajectories force the robot to expand ... reach a 0 degrees configuration"),
 phase a (rear pump holds) goes to the flat pose and phase b (front pump holds) to the arch.
 The targets are configurable (``gait.target_a``/``target_b``); the test checks the advance.
+
+Touch-down search (our addition; the paper's simulation uses force sensing to detect the
+touch, section 6.1, but says nothing of a free end that ends its phase in the air). With
+camera angles a bias of ~0.5 deg per joint leaves the free end millimetres above the floor
+at the final pose, so the switching guard (contact) would never hold. When the reference
+is final and tracked (||Delta|| <= SW*) but the free end is not on the floor, the
+controller calls :meth:`PhaseReference.start_touchdown`: the free end is lowered along the
+same two joints as the lift (end link level) at ``touchdown_rate`` up to ``touchdown_max``,
+until contact; a phase that still finds no floor times out (Ts -> safe stop). The search
+starts with a step in x_b* (h* = 0): its rate is small, a few deg/s.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -75,6 +85,10 @@ class PhaseReference:
     lift: np.ndarray
     t0: float
     duration: float
+    down: Optional[np.ndarray] = None     # unit direction lowering the free end (touch-down)
+    touchdown_rate: float = 0.0           # rad/s along `down`
+    touchdown_max: float = 0.0            # rad
+    touchdown_t0: Optional[float] = None  # when the search started (None: not started)
 
     def __post_init__(self):
         if not self.duration > 0:
@@ -102,11 +116,28 @@ class PhaseReference:
         x = self.start + s * self._d + b * self.lift
         xb = ds * self._dT + db * self._lT
         h = dds * self._dT2 + ddb * self._lT2
+        if self.touchdown_t0 is not None and t > self.touchdown_t0 and self.down is not None:
+            d = self.touchdown_rate * (t - self.touchdown_t0)
+            if d < self.touchdown_max:
+                xb = xb + self.touchdown_rate * self.down
+            x = x + min(d, self.touchdown_max) * self.down
         return x, xb, h
 
-    def hold(self) -> "PhaseReference":
-        """A reference that holds this phase's final pose (switching / overlap)."""
-        return PhaseReference(self.mode, self.target, self.target, np.zeros_like(self.lift),
+    def touchdown_active(self) -> bool:
+        return self.touchdown_t0 is not None
+
+    def start_touchdown(self, t: float) -> bool:
+        """Start lowering the free end (once); False if there is nothing to lower."""
+        if self.touchdown_t0 is not None or self.down is None or not self.touchdown_rate > 0:
+            return False
+        self.touchdown_t0 = max(float(t), self.t_end)
+        return True
+
+    def hold(self, t: Optional[float] = None) -> "PhaseReference":
+        """A reference that holds this phase's final pose (switching / overlap); after a
+        touch-down search, the lowered pose at ``t`` (the end stays on the floor)."""
+        final = self.target if t is None or self.touchdown_t0 is None else self(t)[0]
+        return PhaseReference(self.mode, final, final, np.zeros_like(self.lift),
                               self.t0, self.duration)
 
 
@@ -121,6 +152,8 @@ class GaitPlan:
     target_a: str = "flat"
     target_b: str = "arch"
     start_phase: str = "auto"
+    touchdown_rate: float = 0.0
+    touchdown_max: float = 0.0
 
     def target(self, mode: str) -> np.ndarray:
         name = self.target_a if mode == "a" else self.target_b
@@ -137,7 +170,9 @@ class GaitPlan:
     def phase(self, mode: str, start_pose, t0: float) -> PhaseReference:
         free = "front" if mode == "a" else "rear"
         return PhaseReference(mode, np.asarray(start_pose, float), self.target(mode),
-                              lift_vector(free, self.lift), t0, self.duration)
+                              lift_vector(free, self.lift), t0, self.duration,
+                              down=-lift_vector(free, 1.0), touchdown_rate=self.touchdown_rate,
+                              touchdown_max=self.touchdown_max)
 
     @classmethod
     def from_params(cls, g) -> "GaitPlan":
@@ -145,4 +180,6 @@ class GaitPlan:
                    flat=np.deg2rad(np.asarray(g["flat_deg"], float)),
                    lift=np.deg2rad(float(g["lift_deg"])), duration=float(g["phase_duration"]),
                    target_a=str(g.get("target_a", "flat")), target_b=str(g.get("target_b", "arch")),
-                   start_phase=str(g.get("start_phase", "auto")))
+                   start_phase=str(g.get("start_phase", "auto")),
+                   touchdown_rate=np.deg2rad(float(g.get("touchdown_rate_deg", 0.0))),
+                   touchdown_max=np.deg2rad(float(g.get("touchdown_max_deg", 0.0))))

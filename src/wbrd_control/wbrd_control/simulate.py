@@ -93,9 +93,12 @@ def world_points(plant: PlanarPlant, anchor: "Anchor") -> np.ndarray:
 
 
 def free_end_contact(points: np.ndarray, mode: str, tol: float = 0.004) -> List[float]:
-    """[rear_on_floor, front_on_floor, nan, nan] from the world points (anchored end: 1)."""
-    rear = float(abs(points[0, 1]) < tol and abs(points[1, 1]) < tol)
-    front = float(abs(points[-1, 1]) < tol and abs(points[-2, 1]) < tol)
+    """[rear_on_floor, front_on_floor, nan, nan] from the world points (anchored end: 1).
+
+    The planar model has no floor: an end link whose lower end is within ``tol`` of the
+    floor, or below it, counts as touching (a real floor would stop it there)."""
+    rear = float(min(points[0, 1], points[1, 1]) < tol)
+    front = float(min(points[-1, 1], points[-2, 1]) < tol)
     if mode == "a":
         rear = 1.0
     else:

@@ -86,6 +86,10 @@ class Supervisor:
             self.log_cb(tr)
         return tr
 
+    def note(self, t: float, reason: str) -> Transition:
+        """Log an event that keeps the state (e.g. the touch-down search)."""
+        return self._go(t, self.state, reason)
+
     @property
     def pumps(self):
         return PUMPS[self.state]
