@@ -55,7 +55,7 @@ class Recorder(Node):
             self.get_logger().warning(f"cannot record {topic}: unknown type {type_name}")
             self._subs[topic] = None
             return
-        q = QoSProfile(depth=max(depth, 10))
+        q = QoSProfile(depth=max(depth, 1000))  # a deep queue: bursts must not overwrite samples
         q.reliability = wros._REL[reliability]
         q.durability = wros._DUR[durability]
         self.bag.add_topic(topic, type_name, qos_yaml(reliability, durability, depth))
