@@ -81,9 +81,15 @@ def test_record_then_replay_across_processes(domain, ros, tmp_path):
     pub = wros.create_pub(ros.node, "joint_states")
     try:
         wait_for(lambda: pub.get_subscription_count() >= 1, 30, ros.spin, "recorder subscription")
-        for k in range(30):
+        # matched on this side; give the recorder's side the same (DDS matching is not symmetric)
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            ros.spin(0.05)
+        for k in range(30):  # at the graph's rate, 20 Hz
             pub.publish(_js(k))
-            ros.spin(0.01)
+            end = time.monotonic() + 0.05
+            while time.monotonic() < end:
+                ros.spin(0.01)
         time.sleep(0.5)
     finally:
         assert rec.stop() == 0, rec.log()
@@ -92,7 +98,9 @@ def test_record_then_replay_across_processes(domain, ros, tmp_path):
     assert [round(m.position[0], 6) for m in got] == [round(0.01 * k, 6) for k in range(30)]
 
     received = []
-    sub = wros.create_sub(ros.node, "joint_states", lambda m: received.append(m.position[0]))
+    q = wros.qos("joint_states")
+    q.depth = 1000  # this test node spins slower than the player publishes
+    sub = ros.node.create_subscription(JointState, "joint_states", lambda m: received.append(m.position[0]), q)
     player = NodeProcess("wbrd_bag", "wbrd_player",
                          node_args("recorder.yaml", "-p", f"bag:={tmp_path / 'gait'}", "-p", "rate:=5.0",
                                    "-p", "start_delay:=0.5", "-p", "wait_for_subscribers:=30.0"),

@@ -3,7 +3,8 @@
 Publishes each recorded message (still serialized) on its topic with the contract's QoS,
 spaced as it was recorded (log time), scaled by ``rate``. Recorded ``/clock`` is replayed
 too, so nodes with ``use_sim_time`` follow the recorded time. ``wait_for_subscribers``
-(s) holds the start until every replayed topic has a subscriber. Exits 0 when done
+(s) holds the start until a replayed topic (other than /clock and /diagnostics) has a
+subscriber, then ``start_delay`` lets the subscribers' side finish matching. Exits 0 when done
 (unless ``loop``).
 """
 from __future__ import annotations
@@ -54,7 +55,8 @@ class Player(Node):
         wait = float(self.get_parameter("wait_for_subscribers").value)
         deadline = time.monotonic() + wait
         while wait > 0 and time.monotonic() < deadline:
-            if all(p.get_subscription_count() > 0 for t, p in self._pubs.items() if t != "/clock"):
+            if any(p.get_subscription_count() > 0 for t, p in self._pubs.items()
+                   if t not in ("/clock", "/diagnostics")):
                 break
             time.sleep(0.05)
         # after matching on this side, give the subscribers' side time to match too

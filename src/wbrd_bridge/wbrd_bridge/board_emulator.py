@@ -57,8 +57,9 @@ def main(argv=None) -> int:
                     os.write(master, reply)
                     last_tx = now
                 for cmd in board.applied[n_before:]:
-                    print(json.dumps({"t": round(now, 4), "seq": cmd.seq, "duty": list(board.state.duty),
-                                      "pumps": list(board.state.pumps), "enable": cmd.enable}), flush=True)
+                    duty = list(cmd.duty) if cmd.enable else [0] * 5   # what this frame drove
+                    print(json.dumps({"t": round(now, 4), "seq": cmd.seq, "duty": duty,
+                                      "pumps": list(cmd.pumps), "enable": cmd.enable}), flush=True)
                     was_tripped = False
             board.tick(now)
             if board.state.watchdog and not was_tripped:
