@@ -4,6 +4,8 @@ instead of sleeping."""
 from __future__ import annotations
 
 import itertools
+import json
+import threading
 import os
 import signal
 import subprocess
@@ -114,3 +116,16 @@ class RosHarness:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+
+
+def board_emulator(tmp_path: Path):
+    """The TIVA board emulator on a pty: (process, pty link, list of the JSON lines it prints
+    for each applied frame / watchdog trip, filled in the background)."""
+    link = Path(tmp_path) / "tiva"
+    proc = subprocess.Popen([str(executable("wbrd_bridge", "wbrd_board_emulator")), "--link", str(link)],
+                            stdout=subprocess.PIPE, text=True, env=ros_env(0))
+    lines: List[dict] = []
+    threading.Thread(target=lambda: [lines.append(json.loads(l)) for l in proc.stdout if l.startswith("{")],
+                     daemon=True).start()
+    wait_for(link.exists, 20, what="emulator pty")
+    return proc, link, lines

@@ -1,16 +1,13 @@
 """The RS-232 protocol to the TIVA board, the board's firmware behaviour, and the bridge
 node against the board emulator through a real pty."""
 import binascii
-import json
 import math
-import subprocess
-import threading
 
 import numpy as np
 import pytest
 from std_msgs.msg import UInt8MultiArray
 
-from graph_util import NodeProcess, executable, node_args, ros_env, wait_for
+from graph_util import NodeProcess, board_emulator, node_args, wait_for
 from wbrd_bridge.board import Board
 from wbrd_bridge.protocol import (Command, FrameDecoder, ProtocolError, Telemetry, crc16_ccitt,
                                   encode_command, encode_telemetry, stop_frame)
@@ -62,20 +59,9 @@ def test_board_watchdog_and_vacuum():
     assert b.state.duty == (0,) * 5 and b.state.pumps == (1, 1) and b.state.watchdog
 
 
-def _emulator(tmp_path):
-    link = tmp_path / "tiva"
-    proc = subprocess.Popen([str(executable("wbrd_bridge", "wbrd_board_emulator")), "--link", str(link)],
-                            stdout=subprocess.PIPE, text=True, env=ros_env(0))
-    lines = []
-    threading.Thread(target=lambda: [lines.append(json.loads(l)) for l in proc.stdout if l.startswith("{")],
-                     daemon=True).start()
-    wait_for(link.exists, 20, what="emulator pty")
-    return proc, link, lines
-
-
 @pytest.mark.graph
 def test_bridge_drives_the_board_through_a_pty(domain, ros, tmp_path):
-    emu, link, applied = _emulator(tmp_path)
+    emu, link, applied = board_emulator(tmp_path)
     bridge = NodeProcess("wbrd_bridge", "wbrd_bridge", node_args("bridge.yaml", "-p", f"port:={link}"),
                          domain, tmp_path)
     contact = []

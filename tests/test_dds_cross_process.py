@@ -2,15 +2,12 @@
 node in between: wbrd_player (wbrd_bag) replays recorded commands and pump states into
 wbrd_bridge (wbrd_bridge), which drives the emulated TIVA board over a pty. What the board
 applied is read from the emulator."""
-import json
-import subprocess
-import threading
 
 import pytest
 from rclpy.serialization import serialize_message
 from std_msgs.msg import UInt8MultiArray
 
-from graph_util import NodeProcess, executable, node_args, ros_env, wait_for
+from graph_util import NodeProcess, board_emulator, node_args, wait_for
 from wbrd_bag.bag_writer import BagWriter, qos_yaml
 from wbrd_common import ros as wros
 
@@ -28,13 +25,7 @@ def test_player_to_bridge_to_board(domain, tmp_path):
         bag.write("/wbrd/command", serialize_message(msg), t0 + (k + 1) * 50_000_000)
     bag.close()
 
-    link = tmp_path / "tiva"
-    emu = subprocess.Popen([str(executable("wbrd_bridge", "wbrd_board_emulator")), "--link", str(link)],
-                           stdout=subprocess.PIPE, text=True, env=ros_env(0))
-    applied = []
-    threading.Thread(target=lambda: [applied.append(json.loads(l)) for l in emu.stdout if l.startswith("{")],
-                     daemon=True).start()
-    wait_for(link.exists, 20, what="emulator pty")
+    emu, link, applied = board_emulator(tmp_path)
     bridge = NodeProcess("wbrd_bridge", "wbrd_bridge", node_args("bridge.yaml", "-p", f"port:={link}",
                                                                  "-p", "command_timeout:=5.0"), domain, tmp_path)
     player = NodeProcess("wbrd_bag", "wbrd_player",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import signal
+import sys
 from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence
 
 import numpy as np
@@ -155,10 +156,14 @@ def diagnostic_array(node, level: int, message: str, values: Mapping[str, Any], 
 
 # ---------------------------------------------------------------- life cycle
 def spin_node(node_factory: Callable[[], Any], args: Optional[Sequence[str]] = None,
-              executor_factory: Optional[Callable[[], Any]] = None) -> int:
+              executor_factory: Optional[Callable[[], Any]] = None,
+              run: Optional[Callable[[Any, Any], Optional[int]]] = None) -> int:
     """Init, build the node, spin until SIGINT/SIGTERM, shut down cleanly; exit code.
 
-    (``with rclpy.init():`` does not work on Jazzy, hence try/finally.)
+    ``run(node, executor)`` replaces the plain ``executor.spin()`` for nodes with their own
+    loop (lock-step twin, controller that exits when its gait is done) and returns the exit
+    code. A ConfigError exits 2 with its message. (``with rclpy.init():`` does not work on
+    Jazzy, hence try/finally.)
     """
     rclpy.init(args=args)
     # SIGTERM from the graph script: leave spin like Ctrl-C does.
@@ -169,12 +174,20 @@ def spin_node(node_factory: Callable[[], Any], args: Optional[Sequence[str]] = N
         node = node_factory()
         executor = executor_factory() if executor_factory else rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        if run is None:
+            executor.spin()
+        else:
+            code = run(node, executor) or 0
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     except cfg.ConfigError as exc:
-        print(f"[{getattr(node, 'get_name', lambda: 'wbrd')()}] configuration error: {exc}", flush=True)
+        name = node.get_name() if node is not None else "wbrd"
+        print(f"[{name}] configuration error: {exc}", file=sys.stderr, flush=True)
         code = 2
+    except Exception:
+        # SIGINT/SIGTERM shut the context down while a loop was publishing: a clean stop.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             try:

@@ -16,8 +16,6 @@ failed condition.
 """
 from __future__ import annotations
 
-import signal
-import sys
 import time
 from typing import Optional
 
@@ -31,7 +29,6 @@ from std_srvs.srv import Trigger
 
 from wbrd_common import contract
 from wbrd_common import ros as wros
-from wbrd_common.config import ConfigError
 
 from .controller import WbrdController
 
@@ -190,37 +187,21 @@ class ControllerNode(Node):
         self.core.close()
 
 
+def _run(node: "ControllerNode", executor) -> int:
+    """Spin until the node asks to exit (gait done / safe stop with exit_when_done)."""
+    while rclpy.ok() and node.exit_code is None:
+        executor.spin_once(timeout_sec=0.1)
+    if node.exit_code is None:
+        return 0
+    # let the last messages (mode, pumps, command) go out
+    end = time.monotonic() + 0.3
+    while rclpy.ok() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    return node.exit_code
+
+
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
-    node = None
-    code = 0
-    try:
-        node = ControllerNode()
-        executor = rclpy.executors.SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and node.exit_code is None:
-            executor.spin_once(timeout_sec=0.1)
-        if node.exit_code is not None:
-            code = node.exit_code
-            # let the last messages (mode, pumps, command) go out
-            end = time.monotonic() + 0.3
-            while rclpy.ok() and time.monotonic() < end:
-                executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except ConfigError as exc:
-        print(f"[wbrd_controller] configuration error: {exc}", file=sys.stderr, flush=True)
-        code = EXIT_CONFIG
-    finally:
-        if node is not None:
-            try:
-                node.close()
-                node.destroy_node()
-            except Exception:  # pragma: no cover - best effort at shutdown
-                pass
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+    raise SystemExit(wros.spin_node(ControllerNode, args=args, run=_run))
 
 
 if __name__ == "__main__":

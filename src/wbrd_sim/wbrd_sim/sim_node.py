@@ -22,14 +22,13 @@ the node exit after that many ticks (benchmarks, tests).
 from __future__ import annotations
 
 import math
-import signal
 import time
 from typing import Any, Dict, Optional
 
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
@@ -251,33 +250,7 @@ class SimNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
-    node = None
-    code = 0
-    try:
-        node = SimNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        node.run(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except cfg.ConfigError as exc:
-        print(f"[wbrd_sim] configuration error: {exc}", flush=True)
-        code = 2
-    except Exception:
-        # SIGINT/SIGTERM shut the context down while the loop was publishing: a clean stop.
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            try:
-                node.close()
-                node.destroy_node()
-            except Exception:  # pragma: no cover - best effort at shutdown
-                pass
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+    raise SystemExit(wros.spin_node(SimNode, args=args, run=lambda node, ex: node.run(ex)))
 
 
 if __name__ == "__main__":
