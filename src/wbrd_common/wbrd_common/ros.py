@@ -4,6 +4,7 @@ process life cycle). Algorithms never import this module; nodes do.
 from __future__ import annotations
 
 import math
+import os
 import signal
 import sys
 from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence
@@ -181,7 +182,7 @@ def spin_node(node_factory: Callable[[], Any], args: Optional[Sequence[str]] = N
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     except cfg.ConfigError as exc:
-        name = node.get_name() if node is not None else "wbrd"
+        name = node.get_name() if node is not None else os.path.basename(sys.argv[0] or "wbrd")
         print(f"[{name}] configuration error: {exc}", file=sys.stderr, flush=True)
         code = 2
     except Exception:
