@@ -68,12 +68,16 @@
       kp: [23.0, 45.0, 50.0, 45.0, 23.0]
       kd: [2.41, 3.51, 4.0, 3.51, 2.41]
       ki: [0.5, 0.9, 1.2, 0.75, 0.3]
-      # Best-of-sweep scales (benchmarks/control_compare.py, nominal planar twin).
-      pd_kp_scale: 1.0
-      pd_kd_scale: 1.0
-      pid_kp_scale: 1.0
-      pid_kd_scale: 1.0
-      pid_ki_scale: 1.0
+      # Scales of the paper's gains: best of a sweep on the twin through the camera pipeline
+      # (ros2_ws/wbrd_graph.sh sim --controller pd|pid --cycles 1, lowest RMS that completes:
+      # kp x {0.25, 0.5, 0.75}, kd x {0.02, 0.1}, ki x {3, 8}). The paper's gains as printed
+      # (scale 1) saturate and oscillate on this twin at 20 Hz. The planar benchmark
+      # (benchmarks/control_compare.py) sweeps its own scales.
+      pd_kp_scale: 0.5
+      pd_kd_scale: 0.02
+      pid_kp_scale: 0.5
+      pid_kd_scale: 0.02
+      pid_ki_scale: 8.0
       integral_limit: 120.0      # duty counts, anti-windup clamp of the integral term
     certificate:
       lambda1: 0.05              # Young-inequality weights of eq. 26-27 (scaled coordinates)
