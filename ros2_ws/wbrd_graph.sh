@@ -42,6 +42,8 @@ options:
   --realtime                  sim: pace the twin to the wall clock (real_time_factor 1)
   --port DEV                  hw: serial port of the TIVA board (required in hw mode)
   --video-device DEV          hw: V4L2 camera (default /dev/video0)
+  --start                     hw: start the gait on the first valid measurement (otherwise
+                              call the service /wbrd/wbrd_controller/start_gait)
   --bag DIR                   replay: bag folder (required in replay mode)
   --rate R                    replay: playback speed factor (default 1.0)
   --params FILE               extra params file for every node (repeatable); key sections
@@ -63,7 +65,7 @@ if [[ $# -gt 0 && "$1" != -* ]]; then MODE="$1"; shift; fi
 case "$MODE" in sim|hw|replay) ;; *) die_usage "unknown mode '$MODE'";; esac
 
 CONTROLLER="" CYCLES="" SCENARIO="" MEASUREMENT="image" REALTIME=0.0 PORT="" VIDEO="/dev/video0"
-BAG="" RATE="1.0" RECORD=1 BAG_DIR="$ROOT/bags/runs" DOMAIN="${ROS_DOMAIN_ID:-}" DURATION="" EXIT_DONE=1 LOG_DIR=""
+BAG="" RATE="1.0" HW_START=0 RECORD=1 BAG_DIR="$ROOT/bags/runs" DOMAIN="${ROS_DOMAIN_ID:-}" DURATION="" EXIT_DONE=1 LOG_DIR=""
 EXTRA=()
 need() { [[ $# -ge 2 && -n "$2" ]] || die_usage "$1 needs a value"; }
 while [[ $# -gt 0 ]]; do
@@ -75,6 +77,7 @@ while [[ $# -gt 0 ]]; do
     --realtime) REALTIME=1.0; shift;;
     --port) need "$@"; PORT="$2"; shift 2;;
     --video-device) need "$@"; VIDEO="$2"; shift 2;;
+    --start) HW_START=1; shift;;
     --bag) need "$@"; BAG="$2"; shift 2;;
     --rate) need "$@"; RATE="$2"; shift 2;;
     --params) need "$@"; EXTRA+=("$2"); shift 2;;
@@ -225,6 +228,7 @@ case "$MODE" in
     start_node wbrd_sim wbrd_sim wbrd_sim sim.yaml "${SIM_ARGS[@]}"
     ;;
   hw)
+    [[ "$HW_START" == 1 ]] && CTRL_ARGS+=(-p auto_start:=true)
     start_node wbrd_controller wbrd_control wbrd_controller control.yaml "${CTRL_ARGS[@]}"
     start_node wbrd_camera wbrd_vision wbrd_camera vision.yaml -p source:=v4l2 -p "device:=$VIDEO"
     start_node wbrd_bridge wbrd_bridge wbrd_bridge bridge.yaml -p "port:=$PORT"
