@@ -91,3 +91,10 @@ def test_params_files_reach_nodes_in_the_namespace(tmp_path, extra, p, want):
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+def test_missing_rate_is_an_error_not_a_silent_default():
+    params = cfg.load_param_file(cfg.config_dir() / "robot.yaml", "any")
+    del params["rates"]["control_period"]
+    with pytest.raises(cfg.ConfigError, match="rates.control_period"):
+        cfg.RobotConfig.from_params(params)

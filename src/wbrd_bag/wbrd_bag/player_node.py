@@ -45,7 +45,7 @@ class Player(Node):
             if m.topic not in self._pubs:
                 rel = contract.TOPICS.get(m.topic.replace("/wbrd/", "", 1))
                 q = wros.qos(rel.name) if rel else QoSProfile(depth=10)
-                if q.durability != wros._DUR["transient_local"]:
+                if wros.qos_spec(q).durability != "transient_local":
                     q.depth = max(q.depth, 1000)  # bursts at rate > 1 must not overwrite samples
                 self._pubs[m.topic] = self.create_publisher(_import_type(m.type), m.topic, q)
         self.get_logger().info(f"playing {len(self.messages)} messages on {len(self._pubs)} topics from {bag}")

@@ -13,9 +13,9 @@ from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
 
 from wbrd_common import contract
+from wbrd_common.contract import QoSSpec
 from wbrd_common import ros as wros
 
 from .bag_writer import BagWriter, qos_yaml
@@ -55,9 +55,8 @@ class Recorder(Node):
             self.get_logger().warning(f"cannot record {topic}: unknown type {type_name}")
             self._subs[topic] = None
             return
-        q = QoSProfile(depth=max(depth, 1000))  # a deep queue: bursts must not overwrite samples
-        q.reliability = wros._REL[reliability]
-        q.durability = wros._DUR[durability]
+        # a deep queue: bursts must not overwrite samples
+        q = wros.qos_profile(QoSSpec(reliability, durability, max(depth, 1000)))
         self.bag.add_topic(topic, type_name, qos_yaml(reliability, durability, depth))
 
         def cb(data, info, topic=topic):
@@ -72,10 +71,8 @@ class Recorder(Node):
                 pubs = self.get_publishers_info_by_topic(topic)
                 if not pubs or all(i.node_name == self.get_name() for i in pubs):
                     continue
-                q = pubs[0].qos_profile
-                rel = "best_effort" if q.reliability == wros._REL["best_effort"] else "reliable"
-                dur = "transient_local" if q.durability == wros._DUR["transient_local"] else "volatile"
-                self._subscribe(topic, types[0], rel, dur, 10)
+                spec = wros.qos_spec(pubs[0].qos_profile)
+                self._subscribe(topic, types[0], spec.reliability, spec.durability, 10)
                 self.get_logger().info(f"recording discovered topic {topic} [{types[0]}]")
 
     def _publish_diagnostics(self):

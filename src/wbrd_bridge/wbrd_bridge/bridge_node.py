@@ -26,7 +26,7 @@ from std_msgs.msg import Float64MultiArray
 
 from wbrd_common import ros as wros
 
-from .protocol import FrameDecoder, ProtocolError, Telemetry, encode_command, stop_frame
+from .protocol import FrameDecoder, ProtocolError, Telemetry, check_duty, encode_command, stop_frame
 
 
 class Bridge(LifecycleNode):
@@ -145,11 +145,7 @@ class Bridge(LifecycleNode):
         if not self.active:
             return
         try:
-            duty = wros.joint_arrays(msg, "effort")
-            if not all(math.isfinite(d) for d in duty):
-                raise ProtocolError(f"command effort has NaN or missing joints: {list(msg.effort)}")
-            if any(abs(d) > 255 for d in duty):
-                raise ProtocolError(f"|duty| > 255 in command: {list(msg.effort)}")
+            duty = check_duty(wros.joint_arrays(msg, "effort"))
         except (ProtocolError, wros.ContractError) as exc:
             self.refused += 1
             self.get_logger().error(f"refused command ({exc}): sending the safe frame")

@@ -38,13 +38,13 @@ from typing import List, Sequence, Tuple, Union
 
 import numpy as np
 
+from wbrd_common.contract import DUTY_MAX, N_JOINTS  # 8-bit PWM, 5 joints
+
 SYNC = b"\xa5\x5a"
 TYPE_COMMAND = 0x01
 TYPE_TELEMETRY = 0x81
 COMMAND_LEN = 14
 TELEMETRY_LEN = 10
-N_JOINTS = 5
-DUTY_MAX = 255
 _LEN = {TYPE_COMMAND: COMMAND_LEN, TYPE_TELEMETRY: TELEMETRY_LEN}
 
 
@@ -85,17 +85,24 @@ class Telemetry:
     errors: int
 
 
-def encode_command(duty: Sequence[float], pumps: Sequence[int], seq: int, enable: bool = True) -> bytes:
-    """Signed duty per joint -> frame. Non-integer duty rounds to nearest; NaN, a wrong
-    length or |duty| > 255 raise ProtocolError (never silently clipped: the controller
-    already saturates, so such a value is a bug upstream)."""
+def check_duty(duty: Sequence[float]) -> np.ndarray:
+    """Signed duty per joint as an array; ProtocolError for a wrong length, NaN/inf or
+    |duty| > 255."""
     d = np.asarray(duty, dtype=float)
     if d.shape != (N_JOINTS,):
         raise ProtocolError(f"need {N_JOINTS} duties, got {d.shape}")
     if not np.all(np.isfinite(d)):
-        raise ProtocolError(f"duty contains NaN/inf: {d.tolist()}")
+        raise ProtocolError(f"duty contains NaN/inf (or a missing joint): {d.tolist()}")
     if np.any(np.abs(d) > DUTY_MAX):
         raise ProtocolError(f"|duty| > {DUTY_MAX}: {d.tolist()}")
+    return d
+
+
+def encode_command(duty: Sequence[float], pumps: Sequence[int], seq: int, enable: bool = True) -> bytes:
+    """Signed duty per joint -> frame. Non-integer duty rounds to nearest; NaN, a wrong
+    length or |duty| > 255 raise ProtocolError (never silently clipped: the controller
+    already saturates, so such a value is a bug upstream)."""
+    d = check_duty(duty)
     if len(pumps) != 2 or any(p not in (0, 1) for p in pumps):
         raise ProtocolError(f"pumps must be two 0/1 values, got {list(pumps)}")
     mag = np.rint(np.abs(d)).astype(int)

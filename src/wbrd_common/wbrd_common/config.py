@@ -6,6 +6,7 @@ them here; nodes receive the same values as declared ROS parameters (``wbrd_comm
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 from dataclasses import dataclass
@@ -44,12 +45,19 @@ def config_dir() -> Path:
 
 
 def _merge(dst: Dict[str, Any], src: Mapping[str, Any]) -> Dict[str, Any]:
+    """Merge ``src`` into ``dst`` in place (nested mappings merged, later values win)."""
     for key, val in src.items():
         if isinstance(val, Mapping) and isinstance(dst.get(key), dict):
             _merge(dst[key], val)
         else:
-            dst[key] = dict(val) if isinstance(val, Mapping) else val
+            dst[key] = copy.deepcopy(dict(val) if isinstance(val, Mapping) else val)
     return dst
+
+
+def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> Dict[str, Any]:
+    """A nested copy of ``base`` with ``over`` merged in (over wins): the rule by which
+    later parameter files override earlier ones."""
+    return _merge(copy.deepcopy(dict(base)), over)
 
 
 def _section_matches(key: str, node_name: str) -> bool:
@@ -217,15 +225,20 @@ class RobotConfig:
                 raise ConfigError(f"markers.{key} missing")
             rgb[c] = tuple(float(x) for x in m[key])
         rates = params.get("rates", {})
+        for key in ("control_period", "physics_rate"):
+            if not float(rates.get(key, 0.0)) > 0:
+                raise ConfigError(f"rates.{key} must be given (config/robot.yaml) and > 0")
+        if "radius" not in m:
+            raise ConfigError("markers.radius missing (config/robot.yaml)")
         return cls(
             joint_names=names, link_lengths=lengths, link_masses=masses,
             link_width=float(r["link_width"]), link_height=float(r["link_height"]),
             cup_height=float(r["cup_height"]), cup_radius=float(r["cup_radius"]),
             lower=lower, upper=upper, margin=math.radians(float(r.get("joint_margin_deg", 0.0))),
             motor=MotorParams.from_params(params.get("motor", {})),
-            control_period=float(rates.get("control_period", 0.05)),
-            physics_rate=float(rates.get("physics_rate", 1000.0)),
-            marker_colours=colours, marker_radius=float(m.get("radius", 0.01)),
+            control_period=float(rates["control_period"]),
+            physics_rate=float(rates["physics_rate"]),
+            marker_colours=colours, marker_radius=float(m["radius"]),
             marker_rgb=rgb,
         )
 

@@ -22,11 +22,22 @@ _REL = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy
 _DUR = {"volatile": DurabilityPolicy.VOLATILE, "transient_local": DurabilityPolicy.TRANSIENT_LOCAL}
 
 
-def qos(topic: str) -> QoSProfile:
-    """The contract's QoS profile for a topic name (see wbrd_common.contract.TOPICS)."""
-    spec = contract.TOPICS[topic].qos
+def qos_profile(spec: contract.QoSSpec) -> QoSProfile:
+    """A contract QoSSpec as an rclpy profile."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=spec.depth,
                       reliability=_REL[spec.reliability], durability=_DUR[spec.durability])
+
+
+def qos_spec(profile: QoSProfile) -> contract.QoSSpec:
+    """An rclpy profile (e.g. a discovered endpoint's) as a contract QoSSpec."""
+    rel = "best_effort" if profile.reliability == ReliabilityPolicy.BEST_EFFORT else "reliable"
+    dur = "transient_local" if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL else "volatile"
+    return contract.QoSSpec(rel, dur, max(int(profile.depth or 0), 1))
+
+
+def qos(topic: str) -> QoSProfile:
+    """The contract's QoS profile for a topic name (see wbrd_common.contract.TOPICS)."""
+    return qos_profile(contract.TOPICS[topic].qos)
 
 
 def msg_type(topic: str):
@@ -95,6 +106,48 @@ def sec_to_stamp(t: float):
 
     sec = math.floor(t)
     return Time(sec=int(sec), nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+
+
+# ---------------------------------------------------------------- Image helpers (no cv_bridge)
+# encoding -> (channels, index of R, G, B in a pixel)
+_IMAGE_ENCODINGS = {"rgb8": (3, [0, 1, 2]), "bgr8": (3, [2, 1, 0]),
+                    "rgba8": (4, [0, 1, 2]), "bgra8": (4, [2, 1, 0])}
+
+
+def image_to_rgb(msg) -> np.ndarray:
+    """sensor_msgs/Image -> HxWx3 uint8 RGB. ValueError on an encoding or size it cannot read."""
+    enc = msg.encoding.lower()
+    if enc not in _IMAGE_ENCODINGS:
+        raise ValueError(f"unsupported image encoding {msg.encoding!r} (rgb8, bgr8, rgba8, bgra8)")
+    ch, order = _IMAGE_ENCODINGS[enc]
+    h, w, step = int(msg.height), int(msg.width), int(msg.step)
+    if h <= 0 or w <= 0 or step < w * ch or len(msg.data) < step * h:
+        raise ValueError(f"image {w}x{h} step {step}: {len(msg.data)} bytes do not fit")
+    try:  # array.array / bytes: no copy
+        buf = np.frombuffer(msg.data, dtype=np.uint8, count=step * h)
+    except TypeError:
+        buf = np.asarray(msg.data, dtype=np.uint8)[:step * h]
+    img = buf.reshape(h, step)[:, :w * ch].reshape(h, w, ch)
+    if enc == "rgb8":
+        return np.ascontiguousarray(img)
+    return np.ascontiguousarray(img[:, :, order])
+
+
+def rgb_to_image(rgb: np.ndarray, header=None, stamp=None, frame_id: str = ""):
+    """HxWx3 uint8 RGB -> sensor_msgs/Image (rgb8) with ``header``, or a new one."""
+    from sensor_msgs.msg import Image
+
+    msg = Image()
+    if header is not None:
+        msg.header = header
+    else:
+        msg.header.stamp = stamp if stamp is not None else msg.header.stamp
+        msg.header.frame_id = frame_id
+    msg.height, msg.width = int(rgb.shape[0]), int(rgb.shape[1])
+    msg.encoding, msg.is_bigendian = "rgb8", 0
+    msg.step = msg.width * 3
+    msg.data = np.ascontiguousarray(rgb, dtype=np.uint8).tobytes()
+    return msg
 
 
 # ---------------------------------------------------------------- parameters

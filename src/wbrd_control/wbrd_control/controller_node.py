@@ -94,7 +94,7 @@ class ControllerNode(Node):
         except Exception as exc:  # bad input or a model failure: safe state, keep running
             self.get_logger().error(f"controller step failed: {exc!r}; safe stop")
             self.core.sup.fault(t, f"controller step failed: {exc}")
-            self.pubs["command"].publish(wros.joint_state(stamp, effort=np.zeros(contract.N_JOINTS)))
+            self._publish_stop_command(stamp)
             self._publish_pumps(force=True)
             self._publish_mode()
             self._check_exit()
@@ -114,8 +114,7 @@ class ControllerNode(Node):
     def _watchdog(self) -> None:
         if self.core.check_stale(time.monotonic()):
             self.get_logger().error("stale measurement: safe stop (duty 0, both pumps holding)")
-            stamp = self.get_clock().now().to_msg()
-            self.pubs["command"].publish(wros.joint_state(stamp, effort=np.zeros(contract.N_JOINTS)))
+            self._publish_stop_command()
             self._publish_pumps(force=True)
             self._publish_mode()
             self._check_exit()
@@ -179,8 +178,9 @@ class ControllerNode(Node):
     def _srv_reset(self, _req, response):
         return self._reply(response, self.core.reset(), "reset: idle")
 
-    def _publish_stop_command(self) -> None:
-        stamp = self.get_clock().now().to_msg()
+    def _publish_stop_command(self, stamp=None) -> None:
+        """Duty 0 on every joint (stamped with the measurement it answers, else now)."""
+        stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
         self.pubs["command"].publish(wros.joint_state(stamp, effort=np.zeros(contract.N_JOINTS)))
 
     def close(self) -> None:

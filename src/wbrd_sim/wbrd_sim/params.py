@@ -7,11 +7,11 @@ The node receives the same nested dict from its declared ROS parameters.
 """
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional
 
 from wbrd_common import config as cfg
+from wbrd_common.config import merge  # noqa: F401  (re-exported for the node and tests)
 
 NODE = "wbrd_sim"
 
@@ -37,17 +37,6 @@ def resolve_scenario(scenario: str) -> Path:
         if cand.is_file():
             return cand
     raise cfg.ConfigError(f"scenario file not found: {scenario}")
-
-
-def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> Dict[str, Any]:
-    """Nested copy of ``base`` with ``over`` merged in (over wins)."""
-    out = copy.deepcopy(dict(base))
-    for k, v in over.items():
-        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
-            out[k] = merge(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
 
 
 def get(params: Mapping[str, Any], dotted: str, default: Any = None) -> Any:

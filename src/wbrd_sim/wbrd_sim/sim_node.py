@@ -31,7 +31,6 @@ from diagnostic_msgs.msg import DiagnosticStatus
 
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Image
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
@@ -152,13 +151,7 @@ class SimNode(Node):
         q, qd, tau = self.plant.joint_state()
         if self.measurement == "image":
             img = self.camera.render(self.plant.cid, self.rng)
-            msg = Image()
-            msg.header.stamp = stamp
-            msg.header.frame_id = "wbrd_camera"
-            msg.height, msg.width = img.shape[0], img.shape[1]
-            msg.encoding, msg.is_bigendian, msg.step = "rgb8", 0, img.shape[1] * 3
-            msg.data = img.tobytes()
-            self.pubs["camera/image_raw"].publish(msg)
+            self.pubs["camera/image_raw"].publish(wros.rgb_to_image(img, stamp=stamp, frame_id="wbrd_camera"))
         else:
             meas = q + (self.rng.normal(0.0, self.noise, 5) if self.noise > 0 else 0.0)
             self.pubs["joint_states"].publish(wros.joint_state(stamp, position=meas))

@@ -26,45 +26,15 @@ from rclpy.node import Node
 from rclpy.time import Time
 
 from wbrd_common import ros as wros
-from wbrd_common.config import ConfigError, _merge, load_param_file
+from wbrd_common.config import ConfigError, load_param_file, merge
 
 from .literal import literal_angles
 from .params import NODE_NAME, VisionConfig
 from .pipeline import MarkerPipeline
 
-_CHANNELS = {"rgb8": (3, None), "bgr8": (3, cv2.COLOR_BGR2RGB), "rgba8": (4, cv2.COLOR_RGBA2RGB),
-             "bgra8": (4, cv2.COLOR_BGRA2RGB)}
-
-
-def image_to_rgb(msg) -> np.ndarray:
-    """sensor_msgs/Image -> HxWx3 uint8 RGB (no cv_bridge). ValueError on anything else."""
-    enc = msg.encoding.lower()
-    if enc not in _CHANNELS:
-        raise ValueError(f"unsupported image encoding {msg.encoding!r} (rgb8, bgr8, rgba8, bgra8)")
-    ch, conv = _CHANNELS[enc]
-    h, w, step = int(msg.height), int(msg.width), int(msg.step)
-    if h <= 0 or w <= 0 or step < w * ch or len(msg.data) < step * h:
-        raise ValueError(f"image {w}x{h} step {step}: {len(msg.data)} bytes do not fit")
-    try:  # array.array / bytes: no copy
-        buf = np.frombuffer(msg.data, dtype=np.uint8, count=step * h)
-    except TypeError:
-        buf = np.asarray(msg.data, dtype=np.uint8)[:step * h]
-    img = buf.reshape(h, step)[:, :w * ch].reshape(h, w, ch)
-    if conv is None:
-        return np.ascontiguousarray(img)
-    return cv2.cvtColor(img, conv)
-
-
-def rgb_to_image(rgb: np.ndarray, header):
-    from sensor_msgs.msg import Image
-
-    msg = Image()
-    msg.header = header
-    msg.height, msg.width = int(rgb.shape[0]), int(rgb.shape[1])
-    msg.encoding = "rgb8"
-    msg.step = msg.width * 3
-    msg.data = np.ascontiguousarray(rgb).tobytes()
-    return msg
+# the Image conversions live in wbrd_common.ros (the twin uses them too)
+image_to_rgb = wros.image_to_rgb
+rgb_to_image = wros.rgb_to_image
 
 
 class CameraNode(Node):
@@ -75,7 +45,7 @@ class CameraNode(Node):
         p = self.params
         calib_file = str(p.get("calibration_file", "") or "")
         if calib_file:
-            _merge(p, load_param_file(calib_file, NODE_NAME))
+            p = self.params = merge(p, load_param_file(calib_file, NODE_NAME))
         self.cfg = VisionConfig.from_params(p)
         self.mode = str(p.get("mode", "hsv"))
         if self.mode not in ("hsv", "literal"):

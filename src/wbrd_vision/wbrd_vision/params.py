@@ -135,9 +135,9 @@ def load_vision_config(extra_files: Sequence[str] = (), overrides: Optional[Mapp
     """robot.yaml + vision.yaml (+ e.g. a calibration file), optionally with nested overrides."""
     params = load_node_params(NODE_NAME, extra_files)
     if overrides:
-        from wbrd_common.config import _merge  # same merge rule as the files
+        from wbrd_common.config import merge  # same merge rule as the files
 
-        _merge(params, overrides)
+        params = merge(params, overrides)
     return VisionConfig.from_params(params)
 
 
