@@ -39,6 +39,11 @@ class DutyMap:
         # duty_for_torque with the constants folded (every step)
         self._per_tau = m.resistance / (m.k_torque * m.volts_per_duty)
         self._per_rate = m.k_emf / m.volts_per_duty
+        # DcMotor.torque(volts_per_duty * duty, omega) folded the same way
+        a = m.k_torque / m.resistance
+        self._tau_per_duty = a * m.volts_per_duty
+        self._tau_per_rate = a * m.k_emf
+        self._tau_lim = m.k_torque * m.current_limit
 
     def duty(self, tau, omega) -> np.ndarray:
         """``DcMotor.duty_for_torque``, unclipped."""
@@ -49,7 +54,10 @@ class DutyMap:
 
     def applied_torque(self, duty, omega) -> np.ndarray:
         """Output torque for an already saturated duty (|duty| <= duty_max)."""
-        return self.motor.torque(self.motor.volts_per_duty * duty, omega)
+        tau = self._tau_per_duty * duty
+        tau -= self._tau_per_rate * omega
+        np.maximum(tau, -self._tau_lim, out=tau)
+        return np.minimum(tau, self._tau_lim, out=tau)
 
     @property
     def emf_damping(self) -> float:
