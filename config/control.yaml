@@ -17,7 +17,7 @@
     watchdog_period: 0.05        # s, steady-clock timer that checks for stale measurements
     nominal_mass_scale: 1.0      # nominal model masses = robot.link_masses * this
     nominal_gravity: true        # the nominal drift includes gravity G(x_a) (wbrd_control.nominal, numpy)
-    emf_compensation: estimate   # omega in the duty map: estimate (xhat_b) | reference (x_b*) | none
+    emf_compensation: estimate   # omega in the duty map: estimate (xhat_b) | reference (x_b*) | none; H-ADRC refuses the last two where B T > lambda_min(D) (here 3.5x: the sampled loop oscillates)
     sampled_emf_model: true      # g^-1 = D_T, the inertia seen over one held period (see controller.py)
     disturbance_on_switch: reset # reset | map: rho (and the PID integral) at the reset map
     gait:

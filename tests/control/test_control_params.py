@@ -130,3 +130,15 @@ def test_node_exits_2_on_a_bad_value(tmp_path, body, key, allowed):
     text = out.stdout + out.stderr
     assert out.returncode == 2, text
     assert "configuration error" in text and key in text and str(f) in text and allowed in text, text
+
+
+@pytest.mark.parametrize("mode", ["reference", "none"])
+def test_uncancelled_back_emf_is_refused_where_it_oscillates(mode):
+    """B T / lambda_min(D) is about 3.5 on this robot at 20 Hz: the H-ADRC without the
+    back-EMF cancelled at the estimated rate is refused with the ratio in the message (PD and
+    PID do not use the duty map's EMF term and are not affected)."""
+    params, robot = params_mod.load()
+    with pytest.raises(ConfigError, match=r"B T / lambda_min\(D\) = 3\.\d+ > 1"):
+        WbrdController(params_mod.override(params, {"emf_compensation": mode}), robot)
+    WbrdController(params_mod.override(params, {"emf_compensation": mode, "controller": "pd"}), robot)
+    WbrdController(params, robot)  # the default (estimate) is accepted

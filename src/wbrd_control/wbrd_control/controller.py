@@ -148,10 +148,29 @@ class WbrdController:
         # D_T only makes sense with the back-EMF cancelled at the estimated rate (see _inertia)
         self.sampled_emf = c.sampled_emf_model and c.emf_compensation == "estimate"
         self._neg_bt = -self.map.emf_damping * self.period  # -B T
+        self._check_emf_mode(c)
         self._use_rho = c.disturbance_estimate
         self._dz_comp = float(h.dead_zone_comp)
         self._inertia_key = None
         self._inertia_at = (np.eye(5), np.ones(5), np.zeros(5))
+
+    def _check_emf_mode(self, c: ControllerParams) -> None:
+        """``emf_compensation`` other than ``estimate`` leaves the back-EMF to the loop: the
+        motor's electrical damping B acts within each held period, and where B T exceeds the
+        smallest eigenvalue of D (the EMF time constant is shorter than the period) the
+        sampled H-ADRC oscillates with period 2T. On this robot at 20 Hz B T / lambda_min is
+        about 3.5 (measured on the twin: every run ended in a phase time-out), so such a
+        configuration is refused here instead of failing in a walk."""
+        if c.controller != "hadrc" or c.emf_compensation == "estimate":
+            return
+        lam_min = float(np.linalg.eigvalsh(self.models[Anchor.REAR].mass_gravity(np.zeros(5))[0])[0])
+        ratio = -self._neg_bt / lam_min
+        if ratio > 1.0:
+            raise ConfigError(
+                f"emf_compensation: {c.emf_compensation!r} leaves the back-EMF uncancelled, and with "
+                f"B T / lambda_min(D) = {ratio:.2f} > 1 (control period {self.period:g} s) the sampled "
+                "H-ADRC oscillates; use 'estimate' or a shorter control period"
+            )
 
     def _baseline_gains(self, c: ControllerParams):
         """PD / PID gains per anchor in duty counts per rad (per rad/s, per rad s): the paper's
