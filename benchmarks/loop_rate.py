@@ -4,25 +4,29 @@ control with 0 missed ticks (issue 13, item 6). The paper runs 20 Hz; goal 100 H
 Two measurements, one JSON object as the LAST stdout line with ``max_rate_hz_inprocess`` and
 ``max_rate_hz_graph`` (0 = not even the lowest rate tried) plus per-rate figures:
 
-* **in-process**: a small lock-stepped loop of this benchmark's own (the control-quality
-  issue's in-process runner does not exist yet): twin plant (wbrd_sim.plant, 1 kHz physics) ->
-  twin camera render (wbrd_sim.camera, config/sim.yaml size, dolly) -> vision pipeline
-  (wbrd_vision.pipeline) -> WbrdController core (wbrd_control.controller) -> plant, no DDS. At
-  rate f a tick has 1/f s of wall time for all four; a tick that takes longer is a missed
-  tick (what a real-time loop at f would miss). Each rate runs ``--seconds`` of sim time of a
-  gait, with ``rates.control_period`` = 1/f for the plant and the controller (the controller
-  designs its gains for that period).
+* **in-process**: the in-process runner (``wbrd_sim.inprocess.run``, image mode: twin plant
+  at 1 kHz physics -> twin camera render (config/sim.yaml size, dolly, ``camera.roi``) ->
+  vision pipeline -> WbrdController core, lock-stepped exactly as the graph, no DDS) with
+  ``rates.control_period`` = 1/f for the plant and the controller (which designs its gains
+  for that period). A tick is the wall time between two consecutive controller steps: the
+  plant's period of physics, the render, the vision and the controller step; a tick longer
+  than 1/f is a missed tick (a real-time loop at f would miss its deadline). The first
+  tick (one-time set-up: the background render, the first full-frame search) is not
+  counted. Each rate runs up to ``--seconds`` of sim time of a gait.
 * **graph**: the real graph, ``ros2_ws/wbrd_graph.sh sim --realtime --cycles 1`` with a
-  ``--params`` file setting ``rates.control_period`` for every node. The twin is paced to the
-  wall clock and counts a tick whose actuation does not arrive within its command timeout as
-  missed; a rate is sustained when the run exits 0, the twin reports 0 missed ticks and the
-  sim clock kept up with the wall clock (sim/wall >= 0.95 over the walk, from the bag's /clock
-  receive times).
+  ``--params`` file setting ``rates.control_period`` for every node and (``--graph-deadline
+  period``, the default) the twin's ``command_timeout`` to one period, so that, as
+  in-process, an actuation later than one period is a missed tick (``--graph-deadline
+  config`` keeps sim.yaml's 1 s: only a lost actuation is missed, a much weaker test -- the
+  reason an earlier version of this benchmark reported the graph faster than the in-process
+  loop). A rate is sustained when the run exits 0, the twin reports 0 missed ticks and the
+  sim clock kept up with the wall clock (sim/wall >= 0.95 over the walk, from the bag's
+  /clock receive times).
 
 Rates are tried from low to high; the first rate that fails ends the search.
 
     .venv/bin/python benchmarks/loop_rate.py [--rates 20,25,33.3,40,50,66.7,100] [--seconds 3]
-                                             [--no-graph]
+                                             [--no-graph] [--graph-deadline period|config]
 """
 
 from __future__ import annotations
@@ -42,55 +46,58 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def inprocess(rate: float, seconds: float) -> dict:
-    from wbrd_common.config import RobotConfig, load_node_params, merge
-    from wbrd_control import params as ctrl_params
-    from wbrd_control.controller import WbrdController
-    from wbrd_sim.camera import Camera
-    from wbrd_sim.params import load_sim_params
-    from wbrd_sim.plant import Plant
-    from wbrd_vision.params import load_vision_config
-    from wbrd_vision.pipeline import MarkerPipeline
+    from wbrd_common.config import ConfigError
+    from wbrd_sim.inprocess import run
 
     period = 1.0 / rate
-    rates = {"rates": {"control_period": period}}
-    sim_p = load_sim_params(overrides=rates)
-    plant = Plant(sim_p)
-    try:
-        cam = Camera(sim_p)
-        pipe = MarkerPipeline(load_vision_config())
+    starts: list = []
+
+    def timed(core) -> None:  # the wall time at every controller step = tick boundaries
+        step = core.step
+
+        def wrapped(*args, **kwargs):
+            starts.append(time.perf_counter())
+            return step(*args, **kwargs)
+
+        core.step = wrapped
+
+    with tempfile.TemporaryDirectory(prefix="wbrd_loop_rate_") as tmp:
+        rates = Path(tmp) / "rate.yaml"
+        rates.write_text(_rate_yaml(period))
         try:
-            merged = merge(load_node_params("wbrd_controller"), rates)
-            ctrl = WbrdController(ctrl_params.from_mapping(merged), RobotConfig.from_params(merged))
-        except Exception as exc:  # noqa: BLE001 - e.g. the gain certificate fails at this period
-            return {"rate_hz": rate, "ok": False, "error": f"controller: {exc}".splitlines()[0]}
-        ctrl.start_gait()
-        ticks = int(round(seconds * rate))
-        spent, invalid = [], 0
-        t = 0.0
-        for k in range(ticks):
-            t0 = time.perf_counter()
-            cam.follow(plant.marker_points())
-            img = cam.render(plant.cid)
-            m = pipe.process(img)
-            res = ctrl.step(t, m.angles, plant.contact())
-            plant.advance_tick(res.duty, res.pumps)
-            spent.append(time.perf_counter() - t0)
-            invalid += int(not np.all(np.isfinite(m.angles)))
-            t = (k + 1) * plant.steps_per_tick * plant.dt
-        spent = np.asarray(spent)
-        missed = int(np.count_nonzero(spent > period))
-        return {
-            "rate_hz": rate,
-            "ok": missed == 0,
-            "ticks": ticks,
-            "missed": missed,
-            "tick_ms_median": round(1e3 * float(np.median(spent)), 2),
-            "tick_ms_max": round(1e3 * float(np.max(spent)), 2),
-            "invalid_measurements": invalid,
-            "advance_m": round(float(plant.advance()), 4),
-        }
-    finally:
-        plant.close()
+            res = run(
+                "hadrc",
+                cycles=1,
+                measurement="image",
+                sim_overrides={"rates": {"control_period": period}},
+                control_files=[str(rates)],
+                max_ticks=int(round(seconds * rate)),
+                on_core=timed,
+            )
+        except (ConfigError, ValueError) as exc:  # e.g. the gain certificate fails at this period
+            return {"rate_hz": rate, "ok": False, "error": f"{exc}".splitlines()[0]}
+    spent = np.diff(np.asarray(starts))[1:]  # tick k = steps k..k+1; tick 0 (set-up) not counted
+    missed = int(np.count_nonzero(spent > period))
+    invalid = int(np.count_nonzero(~np.all(np.isfinite(res.y), axis=1)))
+    return {
+        "rate_hz": rate,
+        "ok": missed == 0 and len(spent) > 0,
+        "ticks": int(len(spent)),
+        "missed": missed,
+        "tick_ms_median": round(1e3 * float(np.median(spent)), 2),
+        "tick_ms_p99": round(1e3 * float(np.percentile(spent, 99)), 2),
+        "tick_ms_max": round(1e3 * float(np.max(spent)), 2),
+        "invalid_measurements": invalid,
+        "outcome": res.outcome,
+        "advance_m": round(float(res.advance), 4),
+    }
+
+
+def _rate_yaml(period: float, deadline: bool = False) -> str:
+    text = f"/**:\n  ros__parameters:\n    rates:\n      control_period: {period!r}\n"
+    if deadline:
+        text += f"/**/wbrd_sim:\n  ros__parameters:\n    command_timeout: {period!r}\n"
+    return text
 
 
 def _clock_ratio(bag_dir: Path) -> float:
@@ -116,12 +123,12 @@ def _clock_sec(cdr: bytes) -> float:
     return sec + nsec * 1e-9
 
 
-def graph(rate: float, timeout: float) -> dict:
+def graph(rate: float, timeout: float, deadline: bool) -> dict:
     period = 1.0 / rate
     with tempfile.TemporaryDirectory(prefix="wbrd_loop_rate_") as tmp:
         tmp = Path(tmp)
         params = tmp / "rate.yaml"
-        params.write_text(f"/**:\n  ros__parameters:\n    rates:\n      control_period: {period!r}\n")
+        params.write_text(_rate_yaml(period, deadline))
         bags, logs = tmp / "bags", tmp / "logs"
         cmd = [
             "bash",
@@ -183,6 +190,12 @@ def main(argv=None) -> None:
     ap.add_argument("--seconds", type=float, default=3.0, help="in-process: sim seconds per rate")
     ap.add_argument("--graph-timeout", type=float, default=120.0, help="graph: wall seconds per run")
     ap.add_argument("--no-graph", action="store_true", help="skip the graph part")
+    ap.add_argument(
+        "--graph-deadline",
+        choices=("period", "config"),
+        default="period",
+        help="graph: the twin's command_timeout = one period (as in-process) or sim.yaml's",
+    )
     a = ap.parse_args(argv)
     try:
         import cv2
@@ -197,8 +210,11 @@ def main(argv=None) -> None:
         res["max_rate_hz_graph"] = None
         rows_g = []
     else:
-        best_g, rows_g = search(lambda r: graph(r, a.graph_timeout), rates, "graph")
+        best_g, rows_g = search(
+            lambda r: graph(r, a.graph_timeout, a.graph_deadline == "period"), rates, "graph"
+        )
         res["max_rate_hz_graph"] = best_g
+    res["graph_deadline"] = a.graph_deadline
     res["paper_rate_hz"] = 20.0
     res["goal_inprocess_hz"] = 100.0
     res["inprocess"] = rows_in

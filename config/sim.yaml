@@ -19,6 +19,14 @@
       # the chain (midway between the end markers), keeping the first frame's framing, so a
       # long walk stays in view (a camera on a rail beside the track; distance and scale unchanged).
       follow: dolly
+      # Render only the robot: its links' bounds (+ roi_margin: the marker discs overhang the
+      # collision boxes) projected to a pixel box, rendered with the matching off-axis frustum
+      # (same intrinsics, same pixels as a full render) and pasted on a background of the
+      # static scene (floor, sky) rendered once; ~7x faster at 320x240. The background is
+      # re-used while the dolly moves (a uniform floor longer than the view looks the same);
+      # a static scene that does not allow that falls back to full renders.
+      roi: true
+      roi_margin: 0.03           # m
     # ---------------------------------------------------------------- lock-step node
     seed: 0                      # seeds noise and random torque pulses (same seed = same run)
     scenario: ""                 # scenario file (path or name in config/scenarios/) loaded at start / by ~/load_scenario

@@ -75,3 +75,38 @@ def test_image_noise_is_seeded():
         assert np.mean(np.abs(a.astype(int) - c.astype(int))) > 1.0
     finally:
         p.close()
+
+
+@pytest.mark.parametrize("size", [(320, 240), (640, 480)])
+def test_roi_render_is_the_full_render(size):
+    """camera.roi renders only the robot's box through the sub-window's frustum over a cached
+    background: the same pixels as a full render (at most 1 count on a handful of pixels from
+    rasteriser rounding), at every pose and dolly offset; where the background cannot be
+    re-used (the floor's end would be in view) it falls back to full renders."""
+    from wbrd_sim.params import merge
+    from wbrd_sim.plant import Plant
+
+    params = load_sim_params()
+    p = Plant(params)
+    try:
+        roi = Camera(params, *size)
+        full = Camera(merge(params, {"camera": {"roi": False}}), *size)
+        assert roi.roi and not full.roi
+        boxes = []
+        for pose in POSES_DEG + [[-70, 30, 85, -40, -60]]:
+            p.set_pose(np.deg2rad(pose))
+            for dx in (0.0, 0.3, 1.0, 3.0):  # 3 m: the floor's end is in view
+                for c in (roi, full):
+                    c.eye = [c._eye0[0] + dx] + c._eye0[1:]
+                    c.target = [c._target0[0] + dx] + c._target0[1:]
+                    c._look()
+                a, b = roi.render(p.cid), full.render(p.cid)
+                d = np.abs(a.astype(int) - b.astype(int)).max(axis=2)
+                assert d.max() <= 1 and np.count_nonzero(d) <= 5, (pose, dx, d.max(), np.count_nonzero(d))
+                assert roi._background_valid() == (dx < 2.0)
+                if dx == 0.0:
+                    c0, c1, r0, r1 = roi.roi_box(p.cid)
+                    boxes.append((c1 - c0) * (r1 - r0) / (size[0] * size[1]))
+        assert max(boxes) < 0.25, boxes  # what makes it fast: a small part of the frame
+    finally:
+        p.close()

@@ -15,6 +15,18 @@ the centroid of a mask's pixel indices is directly comparable to :meth:`Camera.p
 chain has moved along x since the first frame, so the robot keeps its first-frame framing over
 any number of gait cycles. The distance to the robot's plane, hence the image scale, does not
 change, and joint angles are relative, so the vision needs no recalibration as it moves.
+
+``camera.roi`` (speed, issue 13 item 6): TinyRenderer's cost is per pixel (~0.15 us/px), and
+the robot covers ~6 % of a 320x240 frame. So only the robot's box is rendered -- its links'
+bounds widened by ``camera.roi_margin``, projected to a pixel rectangle -- through the
+off-axis frustum of exactly that rectangle of the full image (``computeProjectionMatrix``
+with the sub-window's left/right/bottom/top on the near plane: same intrinsics, same pixel
+centres, so the same pixels as a full render, tested bit for bit), pasted on a background of
+the static scene (bodies without joints and mass: the floor) rendered once in a private
+client. The dolly moves along x only and a uniform axis-aligned slab that spans the view
+along x looks the same from every x, so the background is re-used while every static body
+spans ``eye_x +- far tan(hfov / 2)``; otherwise (or for static meshes) frames are rendered
+in full.
 """
 
 from __future__ import annotations
@@ -45,6 +57,14 @@ class Camera:
         self.light = list(cam.light_direction)
         self.noise_std = cam.noise_std
         self.mode = cam.follow
+        self.roi = bool(cam.roi)
+        self.roi_margin = float(cam.roi_margin)
+        self._bg: Optional[np.ndarray] = None  # background (static scene), HxWx3
+        self._bg_client: Optional[int] = None  # the client it was rendered for
+        self._static: Optional[list] = None  # static bodies' visual shapes and bounds
+        self._dynamic: list = []  # bodies rendered in the ROI
+        self._top = self.near * float(np.tan(np.radians(self.fov) / 2.0))
+        self._right = self._top * self.width / self.height
         self._eye0, self._target0 = list(cam.eye), list(cam.target)
         self._mid0: Optional[float] = None
         self.proj = pb.computeProjectionMatrixFOV(self.fov, self.width / self.height, self.near, self.far)
@@ -88,23 +108,140 @@ class Camera:
         return np.stack([u, v], axis=1)
 
     def render(self, client: int, rng: Optional[np.random.Generator] = None) -> np.ndarray:
-        """HxWx3 uint8 RGB of the scene in pybullet client ``client`` (TinyRenderer)."""
+        """HxWx3 uint8 RGB of the scene in pybullet client ``client`` (TinyRenderer); with
+        ``camera.roi`` only the robot's box is rendered (module docstring), same pixels."""
+        img = self._render_roi(client) if self.roi else None
+        if img is None:
+            img = self._tiny(client, self.width, self.height, self.proj)
+        if self.noise_std > 0 and rng is not None:
+            noisy = img.astype(np.float32) + rng.normal(0.0, self.noise_std, img.shape)
+            img = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+        return np.ascontiguousarray(img)
+
+    def _tiny(self, client: int, width: int, height: int, proj) -> np.ndarray:
         _, _, rgba, _, _ = pb.getCameraImage(
-            self.width,
-            self.height,
+            width,
+            height,
             self.view,
-            self.proj,
+            proj,
             shadow=0,
             lightDirection=self.light,
             renderer=pb.ER_TINY_RENDERER,
             flags=pb.ER_NO_SEGMENTATION_MASK,
             physicsClientId=client,
         )
-        img = np.asarray(rgba, np.uint8).reshape(self.height, self.width, 4)[:, :, :3]
-        if self.noise_std > 0 and rng is not None:
-            noisy = img.astype(np.float32) + rng.normal(0.0, self.noise_std, img.shape)
-            img = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
-        return np.ascontiguousarray(img)
+        return np.asarray(rgba, np.uint8).reshape(height, width, 4)[:, :, :3]
+
+    def roi_box(self, client: int) -> Optional[Tuple[int, int, int, int]]:
+        """Pixel rectangle (c0, c1, r0, r1) (half-open) holding every non-static body of
+        ``client``: the union of its links' bounds + ``roi_margin``, projected; None if
+        nothing of it is in front of the camera."""
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for b in self._dynamic:
+            for li in range(-1, pb.getNumJoints(b, physicsClientId=client)):
+                a, z = pb.getAABB(b, li, physicsClientId=client)
+                lo, hi = np.minimum(lo, a), np.maximum(hi, z)
+        if not np.all(np.isfinite(lo)):
+            return None
+        lo, hi = lo - self.roi_margin, hi + self.roi_margin
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        h = np.hstack([corners, np.ones((8, 1))])
+        clip = (self._P @ self._V @ h.T).T
+        if np.any(clip[:, 3] <= self.near):
+            return None  # the box reaches behind the camera: render in full
+        uv = self.project(corners)
+        c0 = max(0, int(np.floor(uv[:, 0].min())) - 1)
+        c1 = min(self.width, int(np.ceil(uv[:, 0].max())) + 2)
+        r0 = max(0, int(np.floor(uv[:, 1].min())) - 1)
+        r1 = min(self.height, int(np.ceil(uv[:, 1].max())) + 2)
+        if c1 - c0 < 1 or r1 - r0 < 1:
+            return (0, 0, 0, 0)
+        return c0, c1, r0, r1
+
+    def _render_roi(self, client: int) -> Optional[np.ndarray]:
+        """The ROI render pasted on the background, or None where a full render is needed."""
+        if self._bg_client != client:
+            self._bg, self._bg_client = None, client
+            self._scan(client)
+        if self._static is None or not self._background_valid():
+            return None
+        if self._bg is None:
+            self._bg = self._render_background(client)
+            if self._bg is None:
+                return None
+        box = self.roi_box(client)
+        if box is None:
+            return None
+        c0, c1, r0, r1 = box
+        img = self._bg.copy()
+        if c1 > c0 and r1 > r0:
+            # the sub-window [c0, c1) x [r0, r1) of the full frustum, on the near plane (the
+            # inverse of project(): u = (x_ndc + 1) W / 2, v = (1 - y_ndc) H / 2 - 1)
+            sx, sy = 2.0 * self._right / self.width, 2.0 * self._top / self.height
+            proj = pb.computeProjectionMatrix(
+                -self._right + c0 * sx,
+                -self._right + c1 * sx,
+                self._top - r1 * sy,
+                self._top - r0 * sy,
+                self.near,
+                self.far,
+            )
+            img[r0:r1, c0:c1] = self._tiny(client, c1 - c0, r1 - r0, proj)
+        return img
+
+    _COPYABLE = (pb.GEOM_BOX, pb.GEOM_PLANE)
+
+    def _scan(self, client: int) -> None:
+        """Split the scene into static bodies (no joints, no mass: copied into the
+        background) and the rest (rendered in the ROI). Static meshes etc.: no ROI."""
+        self._static, self._dynamic = [], []
+        for i in range(pb.getNumBodies(physicsClientId=client)):
+            b = pb.getBodyUniqueId(i, physicsClientId=client)
+            mass = pb.getDynamicsInfo(b, -1, physicsClientId=client)[0]
+            if pb.getNumJoints(b, physicsClientId=client) > 0 or mass > 0:
+                self._dynamic.append(b)
+                continue
+            pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=client)
+            for v in pb.getVisualShapeData(b, physicsClientId=client):
+                geom, dims, lpos, lorn, rgba = v[2], v[3], v[5], v[6], v[7]
+                axis_aligned = np.allclose(np.abs(orn), (0, 0, 0, 1)) and np.allclose(np.abs(lorn), (0, 0, 0, 1))
+                if geom not in self._COPYABLE or not axis_aligned:
+                    self._static = None
+                    return
+                x = pos[0] + lpos[0]  # the visual's x extent (the collision shape may differ)
+                xr = (-np.inf, np.inf) if geom == pb.GEOM_PLANE else (x - 0.5 * dims[0], x + 0.5 * dims[0])
+                self._static.append((geom, dims, lpos, lorn, rgba, pos, orn, xr))
+
+    def _background_valid(self) -> bool:
+        """Every static body spans the view along x (its look does not depend on the dolly)."""
+        half = self.far * float(np.tan(np.radians(self.fov) / 2.0)) * self.width / self.height
+        x = self.eye[0]
+        if abs(self.target[0] - x) > 1e-12 or abs(self._eye0[1] - self.eye[1]) > 1e-12:
+            return False  # not looking perpendicular to x / not a pure x move
+        return all(xr[0] <= x - half and xr[1] >= x + half for *_, xr in self._static or [])
+
+    def _render_background(self, client: int) -> Optional[np.ndarray]:
+        """The static bodies alone, in a private DIRECT client, at the current pose."""
+        bc = pb.connect(pb.DIRECT)
+        try:
+            for geom, dims, lpos, lorn, rgba, pos, orn, _ in self._static or []:
+                if geom == pb.GEOM_BOX:
+                    vis = pb.createVisualShape(
+                        geom,
+                        halfExtents=[0.5 * d for d in dims],
+                        visualFramePosition=lpos,
+                        visualFrameOrientation=lorn,
+                        rgbaColor=rgba,
+                        physicsClientId=bc,
+                    )
+                else:
+                    vis = pb.createVisualShape(
+                        geom, visualFramePosition=lpos, visualFrameOrientation=lorn, rgbaColor=rgba, physicsClientId=bc
+                    )
+                pb.createMultiBody(0, -1, vis, basePosition=pos, baseOrientation=orn, physicsClientId=bc)
+            return self._tiny(bc, self.width, self.height, self.proj).copy()
+        finally:
+            pb.disconnect(bc)
 
 
 _POSE_PLANT = None
