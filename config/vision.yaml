@@ -72,11 +72,16 @@
       ambiguity_margin: 4.0      # another assignment within this cost of the best: ambiguous
                                  # (resolved by the last positions, else all NaN)
       rebuild: true              # rebuild a single hidden interior marker from its neighbours
-      rebuild_max_err_deg: 3.0   # rebuilt joints whose predicted (3-sigma) error exceeds this are NaN
+      rebuild_max_err_deg: 4.0   # rebuilt joints whose predicted (3-sigma) error exceeds this are NaN
       rebuild_neighbour_area: 0.92  # both neighbours must show >= this x the marker area (not partly hidden)
-      rebuild_max_age: 10        # frames the hidden joint's last known angle may be old
-      rebuild_min_prev_deg: 4.0  # |last known angle| needed to trust its sign (picks the solution)
-      centroid_sigma_px: 0.1     # floor of the centroid noise (px) used to predict a rebuilt joint's error
+      # The rebuild's prior: a constant-velocity filter of each joint angle over frames. It picks
+      # the intersection's branch and carries the angle through the straight pose, where the
+      # intersection alone is ill-posed. Acceleration: a gait joint swinging 40 deg with a 4 s
+      # period at 20 fps changes its rate by <= 0.25 deg/frame per frame.
+      rebuild_max_age: 10        # frames a joint's filter runs unmeasured before it is forgotten
+      rebuild_accel_deg: 0.15     # white acceleration, deg/frame^2 (sigma)
+      rebuild_rate_deg: 5.0      # sigma of a new joint's rate, deg/frame
+      centroid_sigma_px: 0.06    # floor of the centroid noise (px) used to predict a rebuilt joint's error
                                  # (the frame's own link-length residuals give the actual level)
 
     # ------------------------------------------------------------------ tracking

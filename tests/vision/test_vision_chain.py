@@ -52,25 +52,48 @@ def test_assignment_from_colours_and_lengths_only(cfg):
         assert fit.scale == pytest.approx(400.0, rel=1e-6)
 
 
-def test_circle_intersection_and_rebuild_continuity(cfg):
+def test_circle_intersection_and_rebuild_prior(cfg):
     th = np.radians([10.0, 30.0, -40.0, 20.0, 0.0])
     p = chain_points(th, (100, 300), 0.0, 500.0)
     s1, s2 = chain.circle_intersections(p[1], 500 * L[1], p[3], 500 * L[2])
     assert min(np.hypot(*(s1 - p[2])), np.hypot(*(s2 - p[2]))) < 1e-6
     hidden = p.copy()
     hidden[2] = np.nan
-    # continuity: the last known joint-2 angle's sign picks the right solution ...
-    q, err = chain.rebuild_marker(hidden, 2, 500.0, cfg, 0.001, 0.1, np.radians(25.0), 1)
-    assert q == pytest.approx(p[2], abs=1e-6) and err < 3.0
-    # ... the opposite sign picks the mirror solution; no history: no choice (NaN)
-    q2, _ = chain.rebuild_marker(hidden, 2, 500.0, cfg, 0.001, 0.1, np.radians(-25.0), 1)
-    assert np.hypot(*(q2 - p[2])) > 10
-    assert chain.rebuild_marker(hidden, 2, 500.0, cfg, 0.001, 0.1, None, 1)[0] is None
-    # a nearly straight joint makes the intersection ill-posed: large predicted error
+    # the prior's sign picks the branch: the true marker, its angle, a small spread ...
+    q, ang, sig = chain.rebuild_joint(
+        hidden, 2, 500.0, cfg, 0.001, 0.1, 1, (np.radians(25.0), np.radians(5.0) ** 2)
+    )
+    assert q == pytest.approx(p[2], abs=0.05) and np.degrees(abs(ang - th[1])) < 0.1 and np.degrees(sig) < 1.0
+    # ... the opposite prior picks the mirror solution; no prior: no choice
+    q2, ang2, _ = chain.rebuild_joint(
+        hidden, 2, 500.0, cfg, 0.001, 0.1, 1, (np.radians(-25.0), np.radians(5.0) ** 2)
+    )
+    assert np.hypot(*(q2 - p[2])) > 10 and ang2 < 0
+    assert chain.rebuild_joint(hidden, 2, 500.0, cfg, 0.001, 0.1, 1, None)[0] is None
+    # a prior that cannot tell the branches apart: a wide posterior
+    _, _, sig = chain.rebuild_joint(hidden, 2, 500.0, cfg, 0.001, 0.1, 1, (0.0, np.radians(60.0) ** 2))
+    assert 3 * np.degrees(sig) > cfg.chain["rebuild_max_err_deg"]
+    # nearly straight: the intersection is ill-posed, the prior carries the angle
     st = chain_points(np.radians([0.0, 2.0, 0.0, 0.0, 0.0]), (100, 300), 0.0, 500.0)
     st[2] = np.nan
-    _, err = chain.rebuild_marker(st, 2, 500.0, cfg, 0.003, 0.25, np.radians(5.0), 1)
-    assert err > cfg.chain["rebuild_max_err_deg"]
+    _, ang, sig = chain.rebuild_joint(
+        st, 2, 500.0, cfg, 0.001, 0.1, 1, (np.radians(2.5), np.radians(0.5) ** 2)
+    )
+    assert abs(np.degrees(ang) - 2.0) < 1.0 and np.degrees(sig) < 0.6
+
+
+def test_joint_filter_follows_a_constant_rate(cfg):
+    f = chain.JointFilter(cfg)
+    for i in range(5):
+        f.predict()
+        f.update(0, np.radians(10.0 - 2.0 * i), np.radians(0.1) ** 2)
+    for _ in range(5):  # unmeasured: the rate carries on, the spread grows
+        f.predict()
+    mu, var = f.prior(0)
+    assert abs(np.degrees(mu) - (10.0 - 2.0 * 9)) < 0.5 and np.degrees(np.sqrt(var)) > 0.3
+    for _ in range(int(cfg.chain["rebuild_max_age"])):
+        f.predict()
+    assert f.prior(0) is None  # forgotten
 
 
 def test_config_errors_are_clear():

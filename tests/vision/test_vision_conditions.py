@@ -5,9 +5,10 @@ partial and full occlusion of one marker, and frames with nothing usable in them
 Every condition: no exception, no valid joint more than 5 deg off, >= 98 % of frames with
 all five joints valid (single frames, no history, both walking directions). One interior
 marker hidden: never a valid joint more than 5 deg off; the issue's goal of >= 95 % of frames
-with all five joints valid or reconstructed within 1 deg is NOT reached yet (measured: ~34 %,
-asserted >= 30 %): a hidden marker near the straight pose is refused (ill-posed), and once
-refused its branch is unknown until it is seen again.
+with all five joints valid or reconstructed within 1 deg is NOT reached yet (measured: 89.8 %,
+asserted >= 88 %): near the straight pose the two-circle intersection is ill-posed and the
+joint filter's prior must carry the angle; where its predicted 3-sigma error exceeds
+chain.rebuild_max_err_deg the joints are NaN.
 """
 
 import zlib
@@ -180,7 +181,9 @@ def test_one_interior_marker_hidden_is_reconstructed(cfg):
     """After a few clean frames one interior marker is hidden for the rest of a smooth motion:
     no valid joint is ever > 5 deg off (a wrong branch after an unseen zero crossing was up to
     108 deg before), reconstructions are flagged (Measurement.rebuilt); the share of frames
-    with all five joints within 1 deg is asserted at its measured level (goal 95 %: not met)."""
+    with all five joints within 1 deg is asserted at its measured level (goal 95 %: 89.8 %;
+    34 % before the joint filter, which replaced "keep the sign of the last known angle and
+    give up once it passed zero unseen")."""
     rng = np.random.default_rng(77)
     r = synth.ROBOT.marker_radius * S
     n = good = flagged = 0
@@ -212,7 +215,7 @@ def test_one_interior_marker_hidden_is_reconstructed(cfg):
         f"({flagged} flagged reconstructed), worst valid {worst:.2f} deg"
     )
     assert worst <= 5.0
-    assert good >= 0.30 * n, (good, n)
+    assert good >= 0.88 * n, (good, n)
     assert flagged >= good
 
 

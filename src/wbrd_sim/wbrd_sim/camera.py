@@ -144,7 +144,9 @@ class Camera:
         if not np.all(np.isfinite(lo)):
             return None
         lo, hi = lo - self.roi_margin, hi + self.roi_margin
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        corners = np.array(
+            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        )
         h = np.hstack([corners, np.ones((8, 1))])
         clip = (self._P @ self._V @ h.T).T
         if np.any(clip[:, 3] <= self.near):
@@ -204,7 +206,9 @@ class Camera:
             pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=client)
             for v in pb.getVisualShapeData(b, physicsClientId=client):
                 geom, dims, lpos, lorn, rgba = v[2], v[3], v[5], v[6], v[7]
-                axis_aligned = np.allclose(np.abs(orn), (0, 0, 0, 1)) and np.allclose(np.abs(lorn), (0, 0, 0, 1))
+                axis_aligned = np.allclose(np.abs(orn), (0, 0, 0, 1)) and np.allclose(
+                    np.abs(lorn), (0, 0, 0, 1)
+                )
                 if geom not in self._COPYABLE or not axis_aligned:
                     self._static = None
                     return
@@ -236,7 +240,11 @@ class Camera:
                     )
                 else:
                     vis = pb.createVisualShape(
-                        geom, visualFramePosition=lpos, visualFrameOrientation=lorn, rgbaColor=rgba, physicsClientId=bc
+                        geom,
+                        visualFramePosition=lpos,
+                        visualFrameOrientation=lorn,
+                        rgbaColor=rgba,
+                        physicsClientId=bc,
                     )
                 pb.createMultiBody(0, -1, vis, basePosition=pos, baseOrientation=orn, physicsClientId=bc)
             return self._tiny(bc, self.width, self.height, self.proj).copy()

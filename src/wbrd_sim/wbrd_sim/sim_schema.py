@@ -37,7 +37,9 @@ class CameraParams:
         "render only the robot's box (its links' bounds + roi_margin, projected) over a "
         "background of the static scene rendered once; pixel-identical to a full render"
     )
-    roi_margin: float = param("added to the robot's bounds for the ROI (markers overhang)", "m", ge=0.0, le=1.0)
+    roi_margin: float = param(
+        "added to the robot's bounds for the ROI (markers overhang)", "m", ge=0.0, le=1.0
+    )
 
 
 @dataclass(frozen=True)

@@ -244,112 +244,127 @@ def circle_intersections(p0, r0, p1, r1, tol: float = 0.0):
     return base + h * ey, base - h * ey
 
 
-def rebuild_marker(
+class JointFilter:
+    """Constant-velocity Kalman filter of each joint angle over frames: state (theta, rate)
+    in rad and rad/frame, white acceleration of ``chain.rebuild_accel_deg`` per frame^2; a
+    joint not measured for ``chain.rebuild_max_age`` frames is forgotten. It is the prior
+    that picks the branch of a rebuilt marker and carries it through the straight pose
+    (``rebuild_joint``)."""
+
+    def __init__(self, cfg: VisionConfig):
+        ch = cfg.chain
+        q = np.radians(float(ch["rebuild_accel_deg"]))
+        self.Q = q * q * np.array([[0.25, 0.5], [0.5, 1.0]])
+        self.rate_var = np.radians(float(ch["rebuild_rate_deg"])) ** 2
+        self.max_age = int(ch["rebuild_max_age"])
+        self.F = np.array([[1.0, 1.0], [0.0, 1.0]])
+        self.reset()
+
+    def reset(self) -> None:
+        self.x = np.zeros((5, 2))
+        self.P = np.tile(np.eye(2), (5, 1, 1))
+        self.known = np.zeros(5, bool)
+        self.age = np.full(5, 10**6)
+
+    def copy(self) -> JointFilter:
+        other = object.__new__(JointFilter)
+        other.__dict__.update(
+            {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+        )
+        return other
+
+    def predict(self) -> None:
+        """One frame ahead."""
+        self.x = self.x @ self.F.T
+        self.P = self.F @ self.P @ self.F.T + self.Q
+        self.age += 1
+        self.known &= self.age <= self.max_age
+
+    def prior(self, j: int) -> Optional[Tuple[float, float]]:
+        """(mean, variance) of joint j's angle now, rad; None if unknown."""
+        return (float(self.x[j, 0]), float(self.P[j, 0, 0])) if self.known[j] else None
+
+    def update(self, j: int, z: float, r: float) -> None:
+        """Fuse a measurement z (rad) of joint j's angle with variance r (rad^2)."""
+        if not (np.isfinite(z) and r > 0):
+            return
+        if not self.known[j]:
+            self.x[j] = (z, 0.0)
+            self.P[j] = np.diag([r, self.rate_var])
+        else:
+            P = self.P[j]
+            k = P[:, 0] / (P[0, 0] + r)
+            self.x[j] = self.x[j] + k * (z - self.x[j, 0])
+            self.P[j] = P - np.outer(k, P[0, :])
+        self.known[j] = True
+        self.age[j] = 0
+
+    def fuse_posterior(self, j: int, theta: float, var: float, prior: Tuple[float, float]) -> None:
+        """Take a posterior (theta, var) that already includes this frame's prior: the
+        measurement it amounts to, 1/r = 1/var - 1/prior_var (none if it adds nothing)."""
+        info = 1.0 / var - 1.0 / prior[1]
+        if info <= 1e-12:
+            self.age[j] = 0  # no new information, but it was looked at: keep the filter
+            return
+        r = 1.0 / info
+        self.update(j, r * (theta / var - prior[0] / prior[1]), r)
+
+
+_GRID_STEP = np.radians(0.05)
+
+
+def rebuild_joint(
     points: np.ndarray,
     k: int,
     scale: float,
     cfg: VisionConfig,
     rel_scale_sigma: float,
     centroid_sigma: float,
-    previous_angle: Optional[float],
     side: Optional[int],
-    predicted: Optional[np.ndarray] = None,
-) -> Tuple[Optional[np.ndarray], float]:
-    """Rebuild hidden interior marker k (1..5) from markers k-1, k+1 and the link lengths.
+    prior: Optional[Tuple[float, float]],
+) -> Tuple[Optional[np.ndarray], float, float]:
+    """Rebuild hidden interior marker k (1..5) from markers k-1, k+1, the link lengths and
+    joint k's prior (``JointFilter``). Returns (point or None, angle rad, sigma rad).
 
-    The two circle intersections are mirror images across the chord k-1 -> k+1, i.e. they
-    give joint k the same magnitude with opposite signs. The one clearly nearer the marker's
-    ``predicted`` position (work coordinates: where it was last seen, moved with the chain) is
-    taken; otherwise continuity picks one: the solution
-    whose joint k keeps the sign of its last known value ``previous_angle`` (rad), which must
-    be at least ``rebuild_min_prev_deg`` away from zero; solutions outside the joint limits
-    are dropped. Returns (point or None, predicted error in deg of the joints it touches;
-    inf if no choice can be made or the neighbours are farther apart than the links reach).
+    Two-circle intersection as a 1-D estimate: with links r0 = s L_{k-1}, r1 = s L_k and
+    joint angle theta, the neighbours are ``d(theta) = sqrt(r0^2 + r1^2 + 2 r0 r1 cos theta)``
+    apart. The two intersections (+-theta, mirror images across the chord) are the two
+    minima of ``(d(theta) - d_seen)^2 / sigma_d^2``; adding ``(theta - mu)^2 / var`` of the
+    prior picks the branch, and near the straight pose -- where d hardly changes with theta
+    and the intersection alone is ill-posed -- the prior carries the angle through zero.
+    The MAP on a 0.05 deg grid over the joint's range is the angle; sigma is the posterior's
+    RMS spread about it, which is large when the prior cannot tell the branches apart.
+    sigma_d^2 = 2 sigma_c^2 + (rel_scale_sigma (r0 + r1))^2 (both neighbours' centroids,
+    the scale). The marker is placed so that the triangle k-1, k, k+1 has angle theta at k
+    and spans the seen chord exactly.
     """
-    ch = cfg.chain
     L = cfg.link_lengths
     r0, r1 = scale * L[k - 1], scale * L[k]
-    d = float(np.hypot(*(np.asarray(points[k + 1]) - points[k - 1])))
+    a, b = np.asarray(points[k - 1], float), np.asarray(points[k + 1], float)
+    chord = b - a
+    d = float(np.hypot(*chord))
     slack = 3.0 * (rel_scale_sigma * (r0 + r1) + np.sqrt(2.0) * centroid_sigma)
-    if d > r0 + r1 + slack:
-        return None, np.inf  # too far apart: not this chain
-    sols = circle_intersections(points[k - 1], r0, points[k + 1], r1, tol=1.0)
-    if sols is None or side is None:
-        return None, np.inf
-    cands = []
-    for p in sols:
-        trial = points.copy()
+    if side is None or prior is None or d > r0 + r1 + slack or d < abs(r0 - r1) - slack:
+        return None, float("nan"), float("inf")
+    j = k - 1
+    grid = np.arange(cfg.lower[j] - 0.05, cfg.upper[j] + 0.05, _GRID_STEP)
+    dm = np.sqrt(r0 * r0 + r1 * r1 + 2.0 * r0 * r1 * np.cos(grid))
+    var_d = 2.0 * centroid_sigma**2 + (rel_scale_sigma * (r0 + r1)) ** 2
+    mu, var = prior
+    cost = (grid - mu) ** 2 / var + (dm - d) ** 2 / var_d
+    i = int(np.argmin(cost))
+    theta = float(grid[i])
+    w = np.exp(-0.5 * (cost - cost[i]))
+    sigma = float(np.sqrt(np.sum(w * (grid - theta) ** 2) / np.sum(w) + _GRID_STEP**2 / 12.0))
+    # the triangle with turn theta at k: link k-1 leaves the chord at beta
+    d_model = float(dm[i])
+    for sgn in (1.0, -1.0):
+        t = sgn * theta
+        beta = np.arctan2(r1 * np.sin(t), r0 + r1 * np.cos(t))
+        ang = np.arctan2(chord[1], chord[0]) - beta
+        p = a + (d / d_model) * r0 * np.array([np.cos(ang), np.sin(ang)])
+        trial = np.asarray(points, float).copy()
         trial[k] = p
-        th = joint_angles(trial, side)
-        js = [j for j in (k - 2, k - 1, k) if 0 <= j < 5 and np.isfinite(th[j])]
-        if any(th[j] < cfg.lower[j] - 0.05 or th[j] > cfg.upper[j] + 0.05 for j in js):
-            continue
-        cands.append((p, float(th[k - 1])))
-    if not cands:
-        return None, np.inf
-    if (
-        len(cands) == 2
-        and abs(cands[0][1] - cands[1][1]) > 1e-9
-        and predicted is not None
-        and np.all(np.isfinite(predicted))
-    ):
-        # the branch nearer the marker's predicted position (last seen + motion), if clearly
-        dn = [float(np.hypot(*(c[0] - predicted))) for c in cands]
-        i = int(np.argmin(dn))
-        if dn[i] < 0.5 * dn[1 - i]:
-            p = cands[i][0]
-            return p, _rebuild_error(points, k, p, scale, cfg, rel_scale_sigma, centroid_sigma)
-    if len(cands) == 2 and abs(cands[0][1] - cands[1][1]) > 1e-9:
-        if previous_angle is None or abs(previous_angle) < np.radians(ch["rebuild_min_prev_deg"]):
-            return None, np.inf
-        same = [c for c in cands if np.sign(c[1]) == np.sign(previous_angle)]
-        if len(same) != 1:
-            return None, np.inf
-        p = same[0][0]
-    else:
-        p = cands[0][0]
-    return p, _rebuild_error(points, k, p, scale, cfg, rel_scale_sigma, centroid_sigma)
-
-
-def _rebuild_error(points, k, p, scale, cfg, rel_sigma, cs) -> float:
-    """Predicted error (deg) of the joints next to a rebuilt marker.
-
-    Each source (the scale, each coordinate of both neighbours) is moved by +-3 sigma and the
-    marker rebuilt again (near tangency this is what exposes the ill-conditioning); the worst
-    change per source is combined root-sum-square; the result is the worst joint.
-    """
-    L = cfg.link_lengths
-    base = points.copy()
-    base[k] = p
-    th0 = joint_angles(base, 1)
-    js = [j for j in (k - 2, k - 1, k) if 0 <= j < 5]
-
-    def solve(pts, s):
-        sols = circle_intersections(pts[k - 1], s * L[k - 1], pts[k + 1], s * L[k], tol=1.0)
-        if sols is None:
-            return None
-        q = sols[0] if np.hypot(*(sols[0] - p)) <= np.hypot(*(sols[1] - p)) else sols[1]
-        t = pts.copy()
-        t[k] = q
-        return joint_angles(t, 1)
-
-    sources = [[(None, 0, scale * (1 + 3 * rel_sigma)), (None, 0, scale * (1 - 3 * rel_sigma))]]
-    for nb in (k - 1, k + 1):
-        for ax in (0, 1):
-            sources.append([(nb, ax, 3 * cs), (nb, ax, -3 * cs)])
-    var = np.zeros(len(js))
-    for src in sources:
-        worst = np.zeros(len(js))
-        for nb, ax, v in src:
-            pts = base.copy()
-            s = scale
-            if nb is None:
-                s = v
-            else:
-                pts[nb, ax] += v
-            th = solve(pts, s)
-            if th is None:
-                return np.inf
-            worst = np.maximum(worst, np.abs(np.nan_to_num(wrap(th[js] - th0[js]), nan=0.0)))
-        var += worst**2
-    return float(np.rad2deg(np.sqrt(var.max())))
+        if abs(float(joint_angles(trial, side)[j]) - theta) < 1e-6:
+            return p, theta, sigma
+    return None, float("nan"), float("inf")

@@ -250,7 +250,7 @@ class Segmenter:
         roi = np.ascontiguousarray(rgb[y0:y1, x0:x1])
         hsv = cv2.cvtColor(self.balance(roi), cv2.COLOR_RGB2HSV)
         m = cv2.inRange(hsv, self.lo[colour], self.hi[colour])
-        n, _, stats, cents = _components(m)
+        n, labels, stats, cents = _components(m)
         if n <= 1:
             return None
         areas = stats[1:, cv2.CC_STAT_AREA].astype(float)
@@ -271,7 +271,9 @@ class Segmenter:
             or (sy0 + sh == y1 - y0 and y1 < h)
         ):
             return None
-        return float(c[j, 0]), float(c[j, 1]), float(areas[j])
+        soft = soft_centroid(hsv, labels == j + 1)
+        cx, cy = (float(c[j, 0]), float(c[j, 1])) if soft is None else (soft[0] + x0, soft[1] + y0)
+        return cx, cy, float(areas[j])
 
     def rim(
         self, rgb: np.ndarray, colour: int, x: float, y: float, radius: float, min_span_deg: float
@@ -305,6 +307,41 @@ class Segmenter:
         vy, vx = np.nonzero(comp)
         r = rim_centre(contour[inner], np.stack([vx, vy], axis=1), radius, min_span_deg)
         return None if r is None else (r[0] + x0, r[1] + y0)
+
+
+def soft_centroid(hsv: np.ndarray, comp: np.ndarray) -> Optional[Tuple[float, float]]:
+    """Sub-pixel centre of a marker from its anti-aliased edge (window coordinates).
+
+    A binary mask cuts the blurred edge at the HSV thresholds' level, which depends on the
+    brightness of what lies beside it (floor texture, a light link, an occluder), so its
+    centroid moves by ~0.1 px. Chroma ``max(R,G,B) - min(R,G,B)`` (= S V / 255 of the HSV
+    image) of a mix of the marker colour with a grey is linear in the mix (the grey adds the
+    same to every channel), so ``w = (chroma - c_bg) / (c_marker - c_bg)`` clipped to [0, 1] is
+    the fraction of each pixel the disc covers; the centre is the w-weighted mean over the
+    component grown by 2 px. c_marker: mean chroma of the component's interior; c_bg: median
+    chroma of the ring around it. None if either cannot be had (tiny blobs: the plain
+    centroid)."""
+    mask = comp.astype(np.uint8)
+    grown = cv2.dilate(mask, _DISC5)
+    ring = cv2.dilate(grown, _DISC5) > grown
+    inner = cv2.erode(mask, _DISC3) > 0
+    chroma = cv2.multiply(hsv[..., 1], hsv[..., 2], dtype=cv2.CV_32F, scale=1.0 / 255.0)
+    ci, cr = chroma[inner], chroma[ring]
+    if ci.size < 4 or cr.size < 8:
+        return None
+    c_m = float(ci.mean())
+    c_bg = float(np.partition(cr, cr.size // 2)[cr.size // 2])
+    if c_m - c_bg < 20.0:
+        return None
+    w = cv2.multiply(np.clip((chroma - c_bg) * (1.0 / (c_m - c_bg)), 0.0, 1.0), grown, dtype=cv2.CV_32F)
+    mo = cv2.moments(w)
+    if mo["m00"] <= 0:
+        return None
+    return mo["m10"] / mo["m00"], mo["m01"] / mo["m00"]
+
+
+_DISC3 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
+_DISC5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
 
 
 def reject_by_area(blobs: Sequence[Blob], ref_area: Optional[float], cfg: VisionConfig) -> Optional[float]:

@@ -11,10 +11,12 @@ differs from the printed algorithm and why). Per frame:
    downscaled frame, refinement at full resolution, blob rejection, chain assignment.
 3. Undistortion of the 7 centroids and the optional plane homography (wbrd_vision.calibration).
 4. A single hidden interior marker is rebuilt from its two neighbours and the link lengths
-   (two-circle intersection, solution chosen by continuity: joint k keeps the sign of its
-   last known angle); its
-   joints are NaN if the choice is ambiguous or the predicted error is above
-   ``chain.rebuild_max_err_deg`` (a nearly straight chain makes the intersection ill-posed).
+   (two-circle intersection, wbrd_vision.chain.rebuild_joint): the branch is the one the
+   joint's constant-velocity filter (chain.JointFilter, fed by every frame's angles) predicts,
+   and near the straight pose, where the intersection alone is ill-posed, the prediction
+   carries the angle through zero. Its joints are NaN if the branches cannot be told apart or
+   the predicted 3-sigma error exceeds ``chain.rebuild_max_err_deg``; ``Measurement.rebuilt``
+   flags the markers rebuilt (the camera node reports them in diagnostics).
 5. ``theta_j = side * wrap(T_{j+1} - T_j) - zero_offset_j``; a joint is valid only if both of
    its links are seen (or rebuilt) and fit the link lengths.
 """
@@ -29,7 +31,16 @@ from typing import List, Optional
 import numpy as np
 
 from . import calibration as calib_mod
-from .chain import N_MARKERS, ChainFit, decide_side, evaluate, fit_chain, joint_angles, rebuild_marker
+from .chain import (
+    N_MARKERS,
+    ChainFit,
+    JointFilter,
+    decide_side,
+    evaluate,
+    fit_chain,
+    joint_angles,
+    rebuild_joint,
+)
 from .detect import Blob, Segmenter, fit_partial, reject_by_area
 from .params import VisionConfig
 
@@ -107,13 +118,8 @@ class MarkerPipeline:
     def reset(self) -> None:
         self.last_img = np.full((N_MARKERS, 2), np.nan)
         self.vel = np.zeros((N_MARKERS, 2))  # px/frame, for the tracking windows
-        self.last_work = np.full((N_MARKERS, 2), np.nan)
         self.age = np.full(N_MARKERS, 10**6)
-        self.last_angle = np.full(5, np.nan)  # last known joint angles (no offsets), rad
-        self.angle_age = np.full(5, 10**6)
-        self.branch_lost = np.zeros(
-            N_MARKERS, bool
-        )  # a rebuilt marker passed the straight pose: branch unknown
+        self.joints = JointFilter(self.cfg)  # joint angles over frames (rebuild prior)
         self.ref_area: Optional[float] = None
         self.scale: Optional[float] = None
         self.side: Optional[int] = None
@@ -155,6 +161,7 @@ class MarkerPipeline:
         """No usable frame: tracking must search the next frame in full."""
         self.age += 1
         self._track_ok = False
+        self.joints.predict()
 
     def _process(self, rgb: np.ndarray) -> Measurement:
         self.frames += 1
@@ -189,7 +196,7 @@ class MarkerPipeline:
 
     def _snapshot(self):
         return {
-            k: (v.copy() if isinstance(v, np.ndarray) else v)
+            k: (v.copy() if isinstance(v, (np.ndarray, JointFilter)) else v)
             for k, v in self.__dict__.items()
             if k in self._STATE
         }
@@ -200,11 +207,8 @@ class MarkerPipeline:
     _STATE = (
         "last_img",
         "vel",
-        "last_work",
         "age",
-        "last_angle",
-        "angle_age",
-        "branch_lost",
+        "joints",
         "ref_area",
         "scale",
         "side",
@@ -335,6 +339,7 @@ class MarkerPipeline:
         self.age += 1
         if fit is None:
             self._track_ok = False
+            self.joints.predict()
             if self.age.min() > 50:  # long lost: forget the scale prior too
                 self.scale = None
             return Measurement(
@@ -354,7 +359,9 @@ class MarkerPipeline:
         side = decide_side(work, fit.scale, cfg.link_lengths, self.side)
         rebuilt = np.zeros(N_MARKERS, bool)
         # ---- rebuild a single hidden interior marker
-        if cfg.chain["rebuild"] and side is not None:
+        self.joints.predict()
+        cs = rel = 0.0
+        if side is not None:
             # noise model from this frame's own link residuals: per-link relative error
             # e_i ~ sqrt(2) sigma_c / (s L) along the link; floors from config
             res = fit.residuals[np.isfinite(fit.residuals)]
@@ -365,6 +372,9 @@ class MarkerPipeline:
             rms = float(np.sqrt(np.sum(res**2) / max(res.size - 1, 1))) if res.size >= 2 else 0.0
             cs = max(rms * lbar / np.sqrt(2.0), cfg.chain["centroid_sigma_px"] * px)
             rel = max(rms, np.sqrt(2.0) * cs / lbar) / np.sqrt(n_links)
+        rebuilt_sigma = np.full(5, np.nan)
+        prior_used = np.zeros(5, bool)  # joints whose filter already took this frame
+        if cfg.chain["rebuild"] and side is not None:
             area = np.full(N_MARKERS, np.nan)
             area[seen] = [
                 np.inf if cands[i].arc else cands[i].area for i in fit.index[seen]
@@ -375,51 +385,36 @@ class MarkerPipeline:
                     continue
                 if not (full[k - 1] and full[k + 1]):
                     continue  # a partly hidden neighbour's centroid is biased; the rebuild amplifies it
-                if self.branch_lost[k]:
-                    continue  # it passed the straight pose while hidden: which side is unknown
-                prev = (
-                    self.last_angle[k - 1] if self.angle_age[k - 1] <= cfg.chain["rebuild_max_age"] else None
-                )
-                if prev is not None and not np.isfinite(prev):
-                    prev = None
-                pred = None
-                if self.age[k] <= cfg.chain["rebuild_max_age"] and np.isfinite(self.last_work[k, 0]):
-                    # last position, moved as its neighbours moved since then
-                    shift = 0.5 * (
-                        (work[k - 1] - self.last_work[k - 1]) + (work[k + 1] - self.last_work[k + 1])
-                    )
-                    pred = self.last_work[k] + np.nan_to_num(shift)
-                p, err = rebuild_marker(work, k, fit.scale, cfg, rel, cs, prev, side, pred)
-                if p is not None and err <= cfg.chain["rebuild_max_err_deg"]:
+                if k >= 2 and rebuilt[k - 2]:
+                    continue  # joint k-1 would rest on two rebuilt markers: errors add up
+                prior = self.joints.prior(k - 1)
+                p, theta, sigma = rebuild_joint(work, k, fit.scale, cfg, rel, cs, side, prior)
+                if p is not None and prior is not None:
+                    # the posterior as the filter's measurement of the hidden joint (even when
+                    # too uncertain to publish: it keeps the filter from drifting)
+                    self.joints.fuse_posterior(k - 1, theta, sigma**2, prior)
+                    prior_used[k - 1] = True
+                if p is not None and 3.0 * np.degrees(sigma) <= cfg.chain["rebuild_max_err_deg"]:
                     work[k] = p
                     rebuilt[k] = True
+                    rebuilt_sigma[k - 1] = sigma
                     pts_img[k] = calib_mod.from_work(p[None, :], cfg.calibration)[0]
         if side is None:
             angles = nan5
             raw = nan5
         else:
             raw = joint_angles(work, side)
-            # a rebuilt joint near zero: the two branches meet, and once it crosses zero the
-            # sign cannot be told from the image; refuse it until the marker is seen again
-            for k in np.flatnonzero(rebuilt):
-                if abs(raw[k - 1]) < np.radians(cfg.chain["rebuild_min_prev_deg"]):
-                    self.branch_lost[k] = True
-                    rebuilt[k] = False
-                    work[k] = np.nan
-                    pts_img[k] = np.nan
-            raw = joint_angles(work, side)
             angles = raw - cfg.calibration.zero_offsets
-        # a hidden marker that is not rebuilt in a frame may cross the straight pose unseen:
-        # its branch is known again only once it is seen
-        self.branch_lost[~seen & ~rebuilt] = True
-        self.branch_lost[seen] = False
-        self.angle_age += 1
-        ok = np.isfinite(raw)
-        self.last_angle[ok] = raw[ok]
-        self.angle_age[ok] = 0
+            # the filter: seen joints with the centroid noise, rebuilt ones with their spread
+            sig_seen = 2.0 * cs / (fit.scale * float(np.min(cfg.link_lengths)))
+            for j in np.flatnonzero(np.isfinite(raw) & ~prior_used):
+                touched = rebuilt[j : j + 3]  # markers j, j+1, j+2 make joint j
+                sig = rebuilt_sigma[j] if rebuilt[j + 1] else sig_seen
+                if touched.any() and not rebuilt[j + 1]:
+                    sig = 3.0 * float(np.nanmax(rebuilt_sigma))  # beside a rebuilt marker
+                self.joints.update(int(j), float(raw[j]), max(sig, 1e-4) ** 2)
         # ---- state for the next frame
         have = np.isfinite(work[:, 0])
-        self.last_work[have] = work[have]
         upd = have & np.isfinite(pts_img[:, 0])
         if search is not SearchKind.TRACK:
             self.vel[:] = 0.0  # a full-frame search may have jumped: no motion model across it

@@ -92,8 +92,15 @@ class ChainParams:
     rebuild_neighbour_area: float = param(
         "both neighbours must show >= this x the marker area", "", gt=0.0, le=1.0
     )
-    rebuild_max_age: int = param("frames the hidden joint's last known angle may be old", "frames", ge=0)
-    rebuild_min_prev_deg: float = param("|last known angle| needed to trust its sign", "deg", ge=0.0)
+    rebuild_max_age: int = param(
+        "frames a joint's filter runs unmeasured before it is forgotten", "frames", ge=0
+    )
+    rebuild_accel_deg: float = param(
+        "joint filter: white acceleration (sigma per frame^2; the gait's changes of joint rate)",
+        "deg",
+        gt=0.0,
+    )
+    rebuild_rate_deg: float = param("joint filter: sigma of a new joint's rate", "deg/frame", gt=0.0)
     centroid_sigma_px: float = param(
         "floor of the centroid noise used to predict a rebuilt joint's error", "px", gt=0.0
     )
