@@ -2,7 +2,8 @@
 #   make test       host unit tests of the core: golden vectors, fuzz, rules (gcc + cmocka)
 #   make tm4c1294   build/tm4c1294/wbrd_fw.elf + .bin + size report (EK-TM4C1294XL)
 #   make qemu       build/lm3s6965/wbrd_fw.elf (QEMU lm3s6965evb)
-#   make qemu-test  the conformance suite against the Python board and the firmware in QEMU
+#   make qemu-test  the conformance suite and the bridge's fault tests, each against the Python
+#                   board core and the firmware in QEMU (tests/firmware, tests/test_bridge_faults.py)
 BUILD ?= build
 ROOT := $(abspath ..)
 CORE_SRC := core/crc16.c core/frame.c core/board.c core/vacuum_model.c
@@ -46,7 +47,7 @@ $(LM3S)/wbrd_fw.elf: $(LM3S_SRC) core/*.h port/cortexm/*.h port/lm3s6965/lm3s696
 	$(CROSS)size $@
 qemu: $(LM3S)/wbrd_fw.elf
 qemu-test: qemu $(BUILD)/host/wbrd_decode
-	cd $(ROOT) && WBRD_REQUIRE_FIRMWARE=1 bash scripts/test.sh tests/firmware -q -s
+	cd $(ROOT) && WBRD_REQUIRE_FIRMWARE=1 bash scripts/test.sh tests/firmware tests/test_bridge_faults.py -q -s
 
 $(BUILD)/host $(TM4C) $(LM3S):
 	mkdir -p $@

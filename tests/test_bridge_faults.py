@@ -1,6 +1,11 @@
-"""The bridge and the emulated board under faults, tried as a hostile user would, over a
-real pty: each fault ends in the documented safe state within the documented time, and the
-link recovers by itself (no node restarted). The times measured are printed (pytest -s).
+"""The bridge and the board under faults, tried as a hostile user would, over a real pty:
+each fault ends in the documented safe state within the documented time, and the link
+recovers by itself (no node restarted). The times measured are printed (pytest -s).
+
+Every test runs against both boards (tests/firmware/boards.py): ``python``, the Python
+board core in ``wbrd_board_emulator``, and ``qemu``, the C firmware in QEMU behind a pty
+relay that injects the same faults (skipped when QEMU or the image is missing, failed
+instead under WBRD_REQUIRE_FIRMWARE=1, as ``make -C firmware qemu-test`` sets).
 
 Documented bounds (config/bridge.yaml, board watchdog 0.25 s, telemetry 10 Hz, 20 Hz
 actuations): one-way fault -> link fault within 0.5 s (the board's error count or its
@@ -8,30 +13,33 @@ watchdog in the next telemetry); stalled board -> within 0.5 s (telemetry silent
 or 5 frames not acknowledged); board restart -> actuations reach the new board within 3 s.
 """
 
-import signal
+import sys
 import time
+from pathlib import Path
 
 import pytest
 import serial
 
-from graph_util import NodeProcess, board_emulator, node_args, wait_for
+from graph_util import NodeProcess, node_args, wait_for
 from wbrd_bridge.protocol import FrameDecoder, Telemetry, encode_command, make_frame, stop_frame
 from wbrd_common import ros as wros
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "firmware"))
+from boards import KINDS, FaultBoard, fault_board  # noqa: E402
 
 pytestmark = pytest.mark.graph
 PERIOD = 0.05
 
 
 class Rig:
-    """Emulator + bridge + a 20 Hz actuation stream (duty[0] = 1 + k % 200 names actuation k)."""
+    """A board + the bridge + a 20 Hz actuation stream (duty[0] = 1 + k % 200 names actuation k)."""
 
-    def __init__(self, ros, domain, tmp_path, *bridge_params):
-        self.ros, self.tmp = ros, tmp_path
-        self.emu, self.link, self.applied = board_emulator(tmp_path)
+    def __init__(self, ros, domain, tmp_path, board: FaultBoard, *bridge_params):
+        self.ros, self.tmp, self.board = ros, tmp_path, board
         self.bridge = NodeProcess(
             "wbrd_bridge",
             "wbrd_bridge",
-            node_args("wbrd_bridge", "-p", f"port:={self.link}", *bridge_params),
+            node_args("wbrd_bridge", "-p", f"port:={board.link}", *bridge_params),
             domain,
             tmp_path,
         )
@@ -47,6 +55,11 @@ class Rig:
             ros.spin,
             "bridge up\n" + self.bridge.log(),
         )
+
+    @property
+    def applied(self):
+        """The board's log (a fresh one after a restart)."""
+        return self.board.applied
 
     def _on_diag(self, msg):
         for s in msg.status:
@@ -88,21 +101,20 @@ class Rig:
     def moving_since(self, n):
         return [a for a in self.applied[n:] if a.get("enable") and a["duty"][0] != 0]
 
-    def restart_board(self):
-        self.emu.kill()
-        self.emu.wait(10)
-        self.emu, self.link, self.applied = board_emulator(self.tmp)
-
     def close(self):
-        rc = self.bridge.stop()
-        self.emu.terminate()
-        self.emu.wait(10)
-        return rc
+        return self.bridge.stop()
+
+
+@pytest.fixture(params=KINDS)
+def board(request, tmp_path):
+    b = fault_board(request.param, tmp_path)
+    yield b
+    b.close()
 
 
 @pytest.fixture
-def rig(ros, domain, tmp_path):
-    r = Rig(ros, domain, tmp_path)
+def rig(ros, domain, tmp_path, board):
+    r = Rig(ros, domain, tmp_path, board)
     yield r
     r.close()
 
@@ -133,7 +145,7 @@ def test_one_way_corruption_is_a_fault_then_recovers(rig):
     rig.streaming = True
     rig.wait(lambda: len(rig.moving_since(n)) >= 10, 10, "actuations applied")
     t0 = time.monotonic()
-    rig.emu.send_signal(signal.SIGUSR1)  # every PC -> board frame now corrupt
+    rig.board.corrupt(True)  # every PC -> board frame now corrupt
     t_fault = rig.wait(lambda: rig.error_since(t0), 5, "a link fault")
     print(f"\n[faults] one-way corruption -> link fault in {t_fault - t0:.3f} s: {rig.error_since(t0)[0][2]}")
     assert t_fault - t0 < 0.5
@@ -144,7 +156,7 @@ def test_one_way_corruption_is_a_fault_then_recovers(rig):
     assert not rig.ok_since(t_fault + 0.1)
     t1 = time.monotonic()
     n = len(rig.applied)
-    rig.emu.send_signal(signal.SIGUSR1)  # the link heals
+    rig.board.corrupt(False)  # the link heals
     t_ok = rig.wait(lambda: rig.ok_since(t1) and rig.moving_since(n), 5, "recovery")
     print(f"[faults] link healed -> actuations applied again after {t_ok - t1:.3f} s")
     assert rig.bridge.proc.poll() is None
@@ -155,7 +167,7 @@ def test_board_restart_recovers_without_restarting_a_node(rig):
     rig.wait(lambda: len(rig.moving_since(0)) >= 5, 10, "actuations applied")
     pid = rig.bridge.proc.pid
     t0 = time.monotonic()
-    rig.restart_board()  # kill -9 and a fresh board on the same link
+    rig.board.restart()  # kill -9 and a fresh board on the same link
     t_new = time.monotonic()
     rig.wait(lambda: rig.error_since(t0), 5, "a link fault when the board went away")
     t_ok = rig.wait(lambda: rig.moving_since(0), 10, "actuations on the restarted board")
@@ -174,13 +186,13 @@ def test_a_stalled_board_applies_no_stale_frame(rig):
     rig.wait(lambda: len(rig.moving_since(0)) >= 5, 10, "actuations applied")
     k_stop = rig.k
     t0 = time.monotonic()
-    rig.emu.send_signal(signal.SIGSTOP)
+    rig.board.stall()
     t_fault = rig.wait(lambda: rig.error_since(t0), 5, "a link fault for the stalled board")
     rig.run(1.0 - (time.monotonic() - t0))
     k_cont = rig.k
     n = len(rig.applied)
     t1 = time.monotonic()
-    rig.emu.send_signal(signal.SIGCONT)
+    rig.board.resume()
     t_ok = rig.wait(lambda: rig.ok_since(t1) and rig.moving_since(n), 10, "recovery after the stall")
     print(
         f"\n[faults] stall: fault in {t_fault - t0:.3f} s ({rig.error_since(t0)[0][2]}); "
@@ -196,10 +208,9 @@ def test_a_stalled_board_applies_no_stale_frame(rig):
     assert rejected >= 1  # the queued frames were refused as stale
 
 
-def test_board_refuses_reserved_bits_and_old_sequence_numbers(tmp_path):
-    emu, link, lines = board_emulator(tmp_path)
+def test_board_refuses_reserved_bits_and_old_sequence_numbers(board):
+    port = serial.serial_for_url(str(board.link), 115200, timeout=0)
     try:
-        port = serial.serial_for_url(str(link), 115200, timeout=0)
         dec = FrameDecoder()
         port.write(stop_frame(0) + encode_command([10, 0, 0, 0, 0], (1, 0), 1))
         good = make_frame(bytes([0x01, 2, 10, 0, 0, 0, 0, 0x01, 0x01, 0x01]))
@@ -219,12 +230,10 @@ def test_board_refuses_reserved_bits_and_old_sequence_numbers(tmp_path):
             what="telemetry",
         )
         assert tele[-1].rejected == 5 and tele[-1].duty[0] == 10
-        applied = [l for l in lines if "seq" in l]
+        applied = [a for a in board.applied if "seq" in a]
         assert [a["seq"] for a in applied] == [0, 1, 2]
-        port.close()
     finally:
-        emu.terminate()
-        emu.wait(10)
+        port.close()
 
 
 def _call(ros, name):
@@ -250,7 +259,7 @@ def test_estop_is_latched_across_a_reconnect_and_reset_only_by_the_service(rig):
     assert not rig.moving_since(n)  # nothing but the safe frame
     assert all(a["pumps"] == [1, 1] and a["duty"] == [0] * 5 for a in rig.applied[n:] if "seq" in a)
     assert any("e-stop latched" in d[2] for d in rig.error_since(t0))
-    rig.restart_board()  # reconnect: a fresh board, not latched
+    rig.board.restart()  # reconnect: a fresh board, not latched
     rig.wait(lambda: [a for a in rig.applied if "seq" in a], 10, "the bridge on the new board")
     rig.run(1.0)
     assert not rig.moving_since(0)
@@ -260,13 +269,13 @@ def test_estop_is_latched_across_a_reconnect_and_reset_only_by_the_service(rig):
     t_reset = rig.wait(lambda: rig.moving_since(0), 5, "actuations after the reset")
     assert not rig.states[-1].estop
     # board-side e-stop (a button): latches the bridge; releasing the button does not reset it
-    rig.emu.send_signal(signal.SIGUSR2)
+    rig.board.estop_button(True)
     rig.wait(
         lambda: any("the board reports its e-stop" in d[2] for d in rig.error_since(t_reset)),
         5,
         "the bridge latching the board's e-stop",
     )
-    rig.emu.send_signal(signal.SIGUSR2)
+    rig.board.estop_button(False)
     rig.run(0.5)
     n = len(rig.applied)
     rig.run(0.5)

@@ -1,24 +1,32 @@
-"""The two faces of the board the conformance suite talks to over a real pty: the Python
-board core served by ``wbrd_board_emulator``, and the C firmware in QEMU (lm3s6965evb)."""
+"""The two faces of the board the tests talk to over a real pty: the Python board core
+served by ``wbrd_board_emulator``, and the C firmware in QEMU (lm3s6965evb).
+
+``Emulator`` / ``Qemu``: one board on a pty, for the conformance suite (test_conformance.py).
+``fault_board(kind, tmp)``: a board of either kind behind the bridge's port path
+``tmp/tiva``, with the faults tests/test_bridge_faults.py injects (``FaultBoard``).
+"""
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import re
 import select
 import shutil
+import signal
 import socket
 import subprocess
+import threading
 import time
 import tty
 from pathlib import Path
-from typing import List, Tuple
+from typing import Dict, List, Optional, Tuple, Union
 
 import pytest
 
-from graph_util import ROOT, executable, ros_env, wait_for
-from wbrd_bridge.protocol import FrameDecoder, Telemetry
+from graph_util import ROOT, board_emulator, executable, ros_env, wait_for
+from wbrd_bridge.protocol import Command, FrameDecoder, Telemetry, encode_command, stop_frame
 
 FIRMWARE = ROOT / "firmware"
 QEMU_ELF = FIRMWARE / "build" / "lm3s6965" / "wbrd_fw.elf"
@@ -44,8 +52,10 @@ class Link:
         self.dec = FrameDecoder()
 
     def send(self, frame: bytes) -> float:
+        """Write a frame; the time just before the write (never after the board got it)."""
+        t = time.monotonic()
         os.write(self.fd, frame)
-        return time.monotonic()
+        return t
 
     def read(self, duration: float) -> List[Tuple[float, Telemetry]]:
         out, end = [], time.monotonic() + duration
@@ -58,6 +68,15 @@ class Link:
             elif left <= 0:
                 return out
 
+    def read_first(self, timeout: float) -> Optional[Telemetry]:
+        """The first telemetry frame within timeout (bytes after it are dropped)."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            got = self.read(0.01)
+            if got:
+                return got[0][1]
+        return None
+
     def exchange(self, frame: bytes, window: float = 0.02) -> Telemetry:
         """Send one frame; the board's state after it (the last telemetry in the window:
         the reply, or a periodic one sent after it)."""
@@ -66,6 +85,24 @@ class Link:
         got = self.read(window)
         assert got, "no telemetry from the board"
         return got[-1][1]
+
+
+def watchdog_trip(link: Link, seq: int, probe_s: float = 0.002, limit_s: float = 0.5):
+    """Re-arm (``stop_frame(seq)``), send one driving command (seq + 1), then probe every
+    ``probe_s`` with duplicates of it (refused: they do not feed the watchdog) until the
+    telemetry reports the watchdog tripped. (s from sending the command to the arrival of
+    the first tripped telemetry or None, that telemetry, every telemetry before it)."""
+    link.exchange(stop_frame(seq & 0xFF))
+    drive = encode_command([50, 0, 0, 0, -50], (0, 0), (seq + 1) & 0xFF)
+    before: List[Telemetry] = []
+    t0 = link.send(drive)
+    while time.monotonic() - t0 < limit_s:
+        link.send(drive)
+        for at, t in link.read(probe_s):
+            if t.watchdog:
+                return at - t0, t, before
+            before.append(t)
+    return None, None, before
 
 
 class Emulator:
@@ -81,6 +118,13 @@ class Emulator:
         wait_for(link.exists, 20, what="emulator pty")
         self.fd = os.open(link, os.O_RDWR | os.O_NOCTTY)
         tty.setraw(self.fd)
+        self._button = False
+
+    def estop_button(self, pressed: bool) -> None:
+        """The board's e-stop input (SIGUSR2 toggles it)."""
+        if pressed != self._button:
+            self.proc.send_signal(signal.SIGUSR2)
+            self._button = pressed
 
     def close(self):
         os.close(self.fd)
@@ -90,14 +134,37 @@ class Emulator:
 
 class Qemu:
     """qemu-system-arm -M lm3s6965evb, started paused so no byte is lost before the pty is
-    open, then resumed over QMP."""
+    open, then resumed over QMP. The e-stop button is the EVB's "select" key (PF1), which
+    QEMU wires to its gamepad key Ctrl: ``estop_button(pressed)`` presses it over QMP.
+
+    QEMU leaves the key's line low (= pressed) until the key's first event (on the EVB a
+    pull-up holds it high), and takes key events only while the guest runs: so ``cont`` and
+    a press + release go in one write, which QEMU runs back to back, well inside the
+    firmware's first 1 ms tick; the first telemetry (at 100 ms) shows whether the firmware
+    saw the key pressed, and if it did QEMU is started again (at most ``TRIES`` times)."""
+
+    TRIES = 3
 
     name = "qemu"
+    _instances = itertools.count()
 
     def __init__(self, tmp: Path):
         need(shutil.which("qemu-system-arm") is not None, "qemu-system-arm not installed")
         need(QEMU_ELF.exists(), f"{QEMU_ELF} not built")
-        sock = tmp / "qmp.sock"
+        for _ in range(self.TRIES):
+            self._boot(tmp)
+            first = Link(self.fd).read_first(0.5)
+            if first is not None and not first.estop:
+                return
+            self.close()
+            assert first is not None, "no telemetry from the firmware in QEMU"
+            # the firmware saw the key's line low before the release: again
+        raise AssertionError(
+            f"the firmware in QEMU saw its e-stop key pressed at power-on {self.TRIES} times"
+        )
+
+    def _boot(self, tmp: Path) -> None:
+        sock = tmp / f"qmp{next(self._instances)}.sock"
         self.proc = subprocess.Popen(
             [
                 "qemu-system-arm",
@@ -118,24 +185,288 @@ class Qemu:
             stderr=subprocess.STDOUT,
             text=True,
         )
+        assert self.proc.stdout is not None
         line = self.proc.stdout.readline()
         m = re.search(r"char device redirected to (/dev/pts/\d+)", line)
         assert m, f"QEMU did not report its pty: {line!r}"
         self.fd = os.open(m.group(1), os.O_RDWR | os.O_NOCTTY)
         tty.setraw(self.fd)
         wait_for(sock.exists, 10, what="QMP socket")
-        self.qmp = socket.socket(socket.AF_UNIX)
-        self.qmp.connect(str(sock))
-        f = self.qmp.makefile("rw")
-        json.loads(f.readline())  # greeting
-        for cmd in ("qmp_capabilities", "cont"):
-            f.write(json.dumps({"execute": cmd}) + "\n")
-            f.flush()
-            while "return" not in json.loads(f.readline()):  # skip events
-                pass
+        self.qmp_sock = socket.socket(socket.AF_UNIX)
+        self.qmp_sock.connect(str(sock))
+        self._qmp = self.qmp_sock.makefile("rw")
+        json.loads(self._qmp.readline())  # greeting
+        self.qmp("qmp_capabilities")
+        ctrl = {"type": "qcode", "data": "ctrl"}
+        keys = [{"type": "key", "data": {"down": d, "key": ctrl}} for d in (True, False)]
+        self._qmp.write(
+            json.dumps({"execute": "cont"})
+            + "\n"
+            + json.dumps({"execute": "input-send-event", "arguments": {"events": keys}})
+            + "\n"
+        )
+        self._qmp.flush()
+        for _ in range(2):
+            self._answer("cont, key")
+
+    def _answer(self, cmd: str) -> dict:
+        while True:  # events in between are skipped
+            r = json.loads(self._qmp.readline())
+            if "error" in r:
+                raise AssertionError(f"QMP {cmd}: {r['error']}")
+            if "return" in r:
+                return r["return"]
+
+    def qmp(self, cmd: str, **arguments) -> dict:
+        """One QMP command; its answer."""
+        self._qmp.write(json.dumps({"execute": cmd, "arguments": arguments}) + "\n")
+        self._qmp.flush()
+        return self._answer(cmd)
+
+    def estop_button(self, pressed: bool) -> None:
+        key = {"type": "qcode", "data": "ctrl"}
+        self.qmp("input-send-event", events=[{"type": "key", "data": {"down": pressed, "key": key}}])
 
     def close(self):
         os.close(self.fd)
-        self.qmp.close()
+        self.qmp_sock.close()
         self.proc.kill()
         self.proc.wait(10)
+
+
+# ------------------------------------------------------------------ boards under faults
+Applied = List[Dict[str, object]]
+
+
+class PythonFaultBoard:
+    """``wbrd_board_emulator`` on the pty link ``tmp/tiva``; ``applied`` is its JSON log
+    (one line per accepted frame with what the board drives after it, refused frames as
+    ``{"event": "rejected", "count": n}``, watchdog trips as ``{"event": "watchdog"}``).
+    Faults: SIGUSR1 toggles its one-way corruption of the PC's bytes, SIGSTOP/SIGCONT stall
+    and resume the process (the board's time runs on), SIGUSR2 toggles its e-stop button;
+    a restart is kill -9 and a fresh emulator whose pty the link then names (the bridge's
+    port goes away and comes back, as a USB serial adapter's would)."""
+
+    kind = "python"
+
+    def __init__(self, tmp: Path):
+        self.tmp = tmp
+        self._start()
+
+    def _start(self) -> None:
+        self.proc, self.link, self.applied = board_emulator(self.tmp)
+        self._corrupt = self._button = False
+
+    def _toggle(self, sig: int) -> None:
+        self.proc.send_signal(sig)
+
+    def corrupt(self, on: bool) -> None:
+        if on != self._corrupt:
+            self._toggle(signal.SIGUSR1)
+            self._corrupt = on
+
+    def estop_button(self, pressed: bool) -> None:
+        if pressed != self._button:
+            self._toggle(signal.SIGUSR2)
+            self._button = pressed
+
+    def stall(self) -> None:
+        self._toggle(signal.SIGSTOP)
+
+    def resume(self) -> None:
+        self._toggle(signal.SIGCONT)
+
+    def restart(self) -> None:
+        self.proc.kill()
+        self.proc.wait(10)
+        self._start()
+
+    def close(self) -> None:
+        self.proc.terminate()
+        self.proc.wait(10)
+
+
+def corrupt_chunk(data: bytes) -> bytes:
+    """The one-way fault of ``wbrd_bridge.pty_board.PtyBoard.corrupt_rx``: a bit flipped in
+    the first and the last byte of every chunk (every frame in it fails its CRC)."""
+    if len(data) > 1:
+        return bytes([data[0] ^ 0x10]) + data[1:-1] + bytes([data[-1] ^ 0x01])
+    return bytes([data[0] ^ 0x10]) if data else data
+
+
+class Relay:
+    """The bridge's port for a board that is not ours to break: a pty pair whose slave the
+    link ``link`` names, and a thread copying bytes between its master and the board's pty
+    (``attach``). It can corrupt the PC -> board bytes (``corrupt``), and stall the board's
+    serial line (``stalled``: the PC's bytes are held and delivered, in order, on resume,
+    as a stalled board finds them in its input; what the board sends meanwhile is dropped).
+
+    ``applied`` is the board's log in the emulator's format, read off the board's own
+    telemetry (every CRC-valid command gets a reply): a frame was accepted when the reported
+    seq changes or the watchdog clears (the re-arm frame; ``enable`` is that of the last
+    frame delivered with that seq), refused when the ``rejected`` count rises, and the
+    watchdog tripped when its flag sets."""
+
+    def __init__(self, link: Path):
+        self.link = link
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)  # bytes pass untouched; the slave stays open: no EIO on the master
+        os.set_blocking(self.master, False)
+        if link.is_symlink() or link.exists():
+            link.unlink()
+        link.symlink_to(os.ttyname(self.slave))
+        self.lock = threading.Lock()
+        self.board_fd: Optional[int] = None
+        self.corrupt = False
+        self.stalled = False
+        self.held = bytearray()
+        self.applied: Applied = []
+        self.t0 = time.monotonic()
+        self._running = True
+        self._thread = threading.Thread(target=self._loop, name="relay", daemon=True)
+        self._thread.start()
+
+    def attach(self, fd: int) -> None:
+        """A (re)started board: fresh decoders, a fresh log, the board at power-on."""
+        with self.lock:
+            self.board_fd = fd
+            self._cmds, self._tele = FrameDecoder(), FrameDecoder()
+            self._delivered: Dict[int, Command] = {}
+            self._prev = (0, True, 0)  # seq, watchdog, rejected at power-on
+            self.applied = []
+
+    def detach(self) -> None:
+        with self.lock:
+            self.board_fd = None
+
+    def _loop(self) -> None:
+        while self._running:
+            fds = [self.master] + ([self.board_fd] if self.board_fd is not None else [])
+            try:
+                r, _, _ = select.select(fds, [], [], 0.01)
+            except (OSError, ValueError):  # the board's fd closed under us (restart)
+                continue
+            with self.lock:
+                if self.master in r:
+                    try:
+                        data = os.read(self.master, 4096)
+                    except OSError:
+                        data = b""
+                    self._to_board(corrupt_chunk(data) if self.corrupt else data)
+                fd = self.board_fd
+                if fd is not None and fd in r:
+                    try:
+                        data = os.read(fd, 4096)
+                    except OSError:
+                        data = b""
+                    self._from_board(data)
+                if not self.stalled and self.held:
+                    held, self.held = bytes(self.held), bytearray()
+                    self._to_board(held)
+
+    def _to_board(self, data: bytes) -> None:
+        if not data:
+            return
+        if self.stalled:
+            self.held += data
+            return
+        if self.board_fd is None:
+            return  # no board (restarting): the bytes are lost, as on an unplugged line
+        try:
+            os.write(self.board_fd, data)
+        except OSError:
+            return
+        for f in self._cmds.feed(data):
+            if isinstance(f, Command):
+                self._delivered[f.seq] = f
+
+    def _from_board(self, data: bytes) -> None:
+        for t in self._tele.feed(data):
+            if isinstance(t, Telemetry):
+                self._log(t)
+        if data and not self.stalled:
+            try:
+                os.write(self.master, data)
+            except OSError:  # the pty buffer is full (nobody reads the port): drop
+                pass
+
+    def _log(self, t: Telemetry) -> None:
+        seq, watchdog, rejected = self._prev
+        now = round(time.monotonic() - self.t0, 4)
+        if (t.rejected - rejected) % 256:
+            self.applied.append({"t": now, "event": "rejected", "count": (t.rejected - rejected) % 256})
+        if t.seq != seq or (watchdog and not t.watchdog):
+            cmd = self._delivered.get(t.seq)
+            self.applied.append(
+                {
+                    "t": now,
+                    "seq": t.seq,
+                    "duty": list(t.duty),
+                    "pumps": list(t.pumps),
+                    "enable": None if cmd is None else cmd.enable,
+                }
+            )
+        if t.watchdog and not watchdog:
+            self.applied.append({"t": now, "event": "watchdog", "duty": list(t.duty), "pumps": list(t.pumps)})
+        self._prev = (t.seq, t.watchdog, t.rejected)
+
+    def close(self) -> None:
+        self._running = False
+        self._thread.join(2.0)
+        if self.link.is_symlink():
+            self.link.unlink()
+        for fd in (self.master, self.slave):
+            os.close(fd)
+
+
+class QemuFaultBoard:
+    """The firmware in QEMU behind a ``Relay`` on the link ``tmp/tiva``. Faults: the relay
+    corrupts the PC's bytes, or stalls the board's serial line (the firmware runs on and its
+    time with it, as the emulator's does under SIGSTOP; a SIGSTOP of QEMU would freeze the
+    guest's clock too, which no real board does); the button is the EVB's select key
+    (QMP); a restart is kill -9 and a fresh QEMU behind the same relay (the bridge's port
+    stays open, as the LaunchPad's debug-USB serial port does across an MCU reset)."""
+
+    kind = "qemu"
+
+    def __init__(self, tmp: Path):
+        self.tmp = tmp
+        self.link = tmp / "tiva"
+        self.qemu = Qemu(tmp)  # before the relay: skips (or fails) when QEMU is missing
+        self.relay = Relay(self.link)
+        self.relay.attach(self.qemu.fd)
+
+    @property
+    def applied(self) -> Applied:
+        return self.relay.applied
+
+    def corrupt(self, on: bool) -> None:
+        self.relay.corrupt = on
+
+    def estop_button(self, pressed: bool) -> None:
+        self.qemu.estop_button(pressed)
+
+    def stall(self) -> None:
+        self.relay.stalled = True
+
+    def resume(self) -> None:
+        self.relay.stalled = False
+
+    def restart(self) -> None:
+        self.relay.detach()
+        self.qemu.close()
+        self.qemu = Qemu(self.tmp)
+        self.relay.attach(self.qemu.fd)
+
+    def close(self) -> None:
+        self.relay.detach()
+        self.qemu.close()
+        self.relay.close()
+
+
+FaultBoard = Union[PythonFaultBoard, QemuFaultBoard]
+KINDS = ["python", "qemu"]
+
+
+def fault_board(kind: str, tmp: Path) -> FaultBoard:
+    return {"python": PythonFaultBoard, "qemu": QemuFaultBoard}[kind](tmp)

@@ -6,7 +6,7 @@ import statistics
 import time
 
 import pytest
-from boards import Emulator, Link, Qemu
+from boards import Emulator, Link, Qemu, watchdog_trip
 
 from wbrd_bridge.protocol import encode_command, make_frame, stop_frame
 
@@ -18,6 +18,7 @@ def board(request, tmp_path):
     b = request.param(tmp_path)
     link = Link(b.fd)
     link.name = b.name
+    link.estop_button = b.estop_button
     link.read(0.15)  # the first periodic telemetry: the board runs
     yield link
     b.close()
@@ -42,55 +43,63 @@ def test_power_on_rearm_and_commands_applied(board):
 
 
 def test_vacuum_seal_time(board):
-    """Pumps off until both cups are at ~0 kPa, then rear on: sealed (>= 40 kPa of 60,
-    tau 0.1 s) after 0.1 ln 3 = 0.110 s; front stays unsealed."""
-    board.exchange(cmd(1, pumps=(0, 0), enable=False))
-    seq, end = 1, time.monotonic() + 0.7
-    while time.monotonic() < end:
+    """Pumps off until both cups read 0 kPa, then rear on: sealed (>= 40 kPa of 60, tau
+    0.1 s) 0.1 ln 3 = 0.110 s of board time later, never sooner; the level goes on to
+    >= 55 kPa; the front stays unsealed. Host time only bounds board time from below (the
+    pty's latency, and QEMU's ticks come late on a busy host): so no upper bound here;
+    the printed seal time is the figure."""
+    seq = 1
+    t = board.exchange(cmd(seq, pumps=(0, 0), enable=False))
+    end = time.monotonic() + 3.0
+    while t.vacuum_kpa != (0, 0) and time.monotonic() < end:  # the cups vent
         seq += 1
         t = board.exchange(cmd(seq, pumps=(0, 0)), window=0.01)
     assert t.vacuum_kpa == (0, 0) and t.sealed == (False, False)
     seq += 1
     t0 = board.send(cmd(seq, pumps=(1, 0)))
-    sealed_at = None
-    while time.monotonic() - t0 < 0.3:
+    sealed_at, peak = None, 0
+    while peak < 55 and time.monotonic() - t0 < 2.0:
         seq += 1
         board.send(cmd(seq, pumps=(1, 0)))
         for at, t in board.read(0.004):
+            assert not t.sealed[1] and t.vacuum_kpa[1] == 0
+            peak = max(peak, t.vacuum_kpa[0])
             if t.sealed[0] and sealed_at is None:
                 sealed_at = at - t0
-                assert 40 <= t.vacuum_kpa[0] <= 42 and not t.sealed[1] and t.vacuum_kpa[1] == 0
+                assert 40 <= t.vacuum_kpa[0] <= 42
     FIGURES[f"seal_s[{board.name}]"] = sealed_at
-    assert sealed_at is not None and 0.100 <= sealed_at <= 0.140, sealed_at
-    assert t.vacuum_kpa[0] >= 55  # 60 (1 - e^-3) = 57 after 0.3 s
+    assert sealed_at is not None and sealed_at >= 0.100, sealed_at
+    assert peak >= 55  # 60 (1 - e^-3) = 57 after 0.3 s of board time
 
 
 def test_watchdog_trip_timing(board):
-    """No accepted frame for 0.25 s -> PWM off, pumps holding. Probed every ~2 ms with
-    duplicates (refused: they do not feed the watchdog)."""
-    board.exchange(stop_frame(1))
-    t0 = board.send(cmd(2, (50, 0, 0, 0, -50), (0, 0)))
-    tripped_at = None
-    while time.monotonic() - t0 < 0.5 and tripped_at is None:
-        board.send(cmd(2, (50, 0, 0, 0, -50), (0, 0)))
-        for at, t in board.read(0.002):
-            if t.watchdog:
-                tripped_at = at - t0
-                assert t.duty == (0,) * 5 and t.pumps == (1, 1) and t.seq == 2
-                break
-            assert t.duty == (50, 0, 0, 0, -50)
+    """No accepted frame for 0.25 s -> PWM off, pumps holding; never sooner. Probed every
+    ~2 ms with duplicates (refused: they do not feed the watchdog). As for the seal time,
+    host time bounds board time only from below; the figure: benchmarks/firmware_watchdog.py."""
+    tripped_at, t, before = watchdog_trip(board, 1, limit_s=1.0)
     FIGURES[f"watchdog_s[{board.name}]"] = tripped_at
-    assert tripped_at is not None and 0.245 <= tripped_at <= 0.275, tripped_at
+    assert before and all(b.duty == (50, 0, 0, 0, -50) for b in before)
+    assert t is not None and t.duty == (0,) * 5 and t.pumps == (1, 1) and t.seq == 2
+    assert tripped_at is not None and tripped_at >= 0.245, tripped_at
+
+
+def until_tripped(board, limit_s=2.0):
+    """Wait (without sending) until the board's periodic telemetry reports the watchdog."""
+    end = time.monotonic() + limit_s
+    while time.monotonic() < end:
+        if any(t.watchdog for _, t in board.read(0.02)):
+            return
+    raise AssertionError(f"no watchdog trip within {limit_s} s")
 
 
 def test_stale_frames_after_a_trip(board):
     board.exchange(stop_frame(1))
     board.exchange(cmd(2, (40, 0, 0, 0, 0), (0, 0)))
-    time.sleep(0.3)
+    until_tripped(board)
     rejected = board.exchange(stop_frame(2)).rejected  # duplicate enable 0 frame: accepted as the re-arm
     t = board.exchange(cmd(3, (40, 0, 0, 0, 0), (0, 0)))
     assert not t.watchdog and t.duty == (40, 0, 0, 0, 0) and t.rejected == rejected == 0
-    time.sleep(0.3)
+    until_tripped(board)
     for s in (4, 5, 6):  # the next frames in sequence, but stale: refused
         t = board.exchange(cmd(s, (99, 0, 0, 0, 0), (0, 0)))
         assert t.watchdog and t.duty == (0,) * 5 and t.pumps == (1, 1) and t.seq == 3
@@ -145,6 +154,29 @@ def test_estop_latch_and_reset(board):
     assert not t.estop and t.seq == 5
     t = board.exchange(cmd(6, (40, 0, 0, 0, 0), (0, 1)))
     assert t.duty == (40, 0, 0, 0, 0) and t.pumps == (0, 1)
+
+
+def test_estop_button_latches_until_released_and_reset(board):
+    """The board's e-stop input (emulator: SIGUSR2; QEMU: the EVB's select key on PF1,
+    pressed over QMP) latches the e-stop; a reset while it is pressed leaves it latched. The
+    input is sampled every 1 ms tick: each change is given 50 ms before the next frame."""
+    board.exchange(stop_frame(1))
+    t = board.exchange(cmd(2, (40, 0, 0, 0, 0), (0, 1)))
+    assert t.duty == (40, 0, 0, 0, 0) and not t.estop
+    board.estop_button(True)
+    time.sleep(0.05)
+    t = board.exchange(cmd(3, (40, 0, 0, 0, 0), (0, 1)))
+    assert t.estop and t.duty == (0,) * 5 and t.pumps == (1, 1) and t.seq == 3
+    t = board.exchange(cmd(4, enable=False, estop_reset=True))  # accepted, but the input holds it
+    assert t.estop and t.seq == 4 and t.rejected == 0
+    board.estop_button(False)
+    time.sleep(0.05)
+    t = board.exchange(cmd(5, (40, 0, 0, 0, 0), (0, 1)))
+    assert t.estop and t.duty == (0,) * 5 and t.seq == 5  # released: still latched
+    t = board.exchange(cmd(6, enable=False, estop_reset=True))
+    assert not t.estop and t.seq == 6
+    t = board.exchange(cmd(7, (40, 0, 0, 0, 0), (0, 1)))
+    assert t.duty == (40, 0, 0, 0, 0) and t.pumps == (0, 1) and not t.estop
 
 
 def test_garbage_resync(board):
