@@ -267,6 +267,9 @@ def test_estop_is_latched_across_a_reconnect_and_reset_only_by_the_service(rig):
     r = _call(rig.ros, "estop_reset")
     assert r.success
     t_reset = rig.wait(lambda: rig.moving_since(0), 5, "actuations after the reset")
+    # the board's log can run ahead of board/state (QEMU's is read off the telemetry on its
+    # way to the bridge): wait for the report of a driving frame
+    rig.wait(lambda: rig.states[-1].duty[0] != 0, 5, "board/state driving")
     assert not rig.states[-1].estop
     # board-side e-stop (a button): latches the bridge; releasing the button does not reset it
     rig.board.estop_button(True)

@@ -22,6 +22,11 @@ void wbrd_app_run(void)
     apply_outputs();
     uint32_t ticked = hal_millis(), last_tx = ticked;
     uint8_t tx[WBRD_TELEMETRY_LEN];
+    /* Power-on telemetry at once (watchdog tripped, seq 0), before any reply: a PC whose
+     * port stays open across a board reset sees the reset even if its next frame re-arms
+     * the board (the reply to that frame no longer shows the trip). */
+    wbrd_board_telemetry_frame(&board, tx);
+    hal_uart_write(tx, sizeof tx);
     for (;;) {
         uint32_t now = hal_millis();
         while (ticked != now) { /* every millisecond, also the ones a slow loop missed */

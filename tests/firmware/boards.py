@@ -68,15 +68,6 @@ class Link:
             elif left <= 0:
                 return out
 
-    def read_first(self, timeout: float) -> Optional[Telemetry]:
-        """The first telemetry frame within timeout (bytes after it are dropped)."""
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            got = self.read(0.01)
-            if got:
-                return got[0][1]
-        return None
-
     def exchange(self, frame: bytes, window: float = 0.02) -> Telemetry:
         """Send one frame; the board's state after it (the last telemetry in the window:
         the reply, or a periodic one sent after it)."""
@@ -134,16 +125,10 @@ class Emulator:
 
 class Qemu:
     """qemu-system-arm -M lm3s6965evb, started paused so no byte is lost before the pty is
-    open, then resumed over QMP. The e-stop button is the EVB's "select" key (PF1), which
-    QEMU wires to its gamepad key Ctrl: ``estop_button(pressed)`` presses it over QMP.
-
-    QEMU leaves the key's line low (= pressed) until the key's first event (on the EVB a
-    pull-up holds it high), and takes key events only while the guest runs: so ``cont`` and
-    a press + release go in one write, which QEMU runs back to back, well inside the
-    firmware's first 1 ms tick; the first telemetry (at 100 ms) shows whether the firmware
-    saw the key pressed, and if it did QEMU is started again (at most ``TRIES`` times)."""
-
-    TRIES = 3
+    open, then resumed over QMP. The e-stop input is PF1, where QEMU wires its gamepad key
+    Ctrl, read active high by the QEMU port (QEMU drives the line inverted and leaves it
+    low until the key's first event): ``estop_button(True)`` sends key down + up (line
+    high), ``estop_button(False)`` key down (line low), over QMP."""
 
     name = "qemu"
     _instances = itertools.count()
@@ -151,19 +136,6 @@ class Qemu:
     def __init__(self, tmp: Path):
         need(shutil.which("qemu-system-arm") is not None, "qemu-system-arm not installed")
         need(QEMU_ELF.exists(), f"{QEMU_ELF} not built")
-        for _ in range(self.TRIES):
-            self._boot(tmp)
-            first = Link(self.fd).read_first(0.5)
-            if first is not None and not first.estop:
-                return
-            self.close()
-            assert first is not None, "no telemetry from the firmware in QEMU"
-            # the firmware saw the key's line low before the release: again
-        raise AssertionError(
-            f"the firmware in QEMU saw its e-stop key pressed at power-on {self.TRIES} times"
-        )
-
-    def _boot(self, tmp: Path) -> None:
         sock = tmp / f"qmp{next(self._instances)}.sock"
         self.proc = subprocess.Popen(
             [
@@ -197,35 +169,25 @@ class Qemu:
         self._qmp = self.qmp_sock.makefile("rw")
         json.loads(self._qmp.readline())  # greeting
         self.qmp("qmp_capabilities")
-        ctrl = {"type": "qcode", "data": "ctrl"}
-        keys = [{"type": "key", "data": {"down": d, "key": ctrl}} for d in (True, False)]
-        self._qmp.write(
-            json.dumps({"execute": "cont"})
-            + "\n"
-            + json.dumps({"execute": "input-send-event", "arguments": {"events": keys}})
-            + "\n"
-        )
-        self._qmp.flush()
-        for _ in range(2):
-            self._answer("cont, key")
+        self.qmp("cont")
 
-    def _answer(self, cmd: str) -> dict:
-        while True:  # events in between are skipped
+    def qmp(self, cmd: str, **arguments) -> dict:
+        """One QMP command; its answer (events in between are skipped)."""
+        self._qmp.write(json.dumps({"execute": cmd, "arguments": arguments}) + "\n")
+        self._qmp.flush()
+        while True:
             r = json.loads(self._qmp.readline())
             if "error" in r:
                 raise AssertionError(f"QMP {cmd}: {r['error']}")
             if "return" in r:
                 return r["return"]
 
-    def qmp(self, cmd: str, **arguments) -> dict:
-        """One QMP command; its answer."""
-        self._qmp.write(json.dumps({"execute": cmd, "arguments": arguments}) + "\n")
-        self._qmp.flush()
-        return self._answer(cmd)
-
     def estop_button(self, pressed: bool) -> None:
-        key = {"type": "qcode", "data": "ctrl"}
-        self.qmp("input-send-event", events=[{"type": "key", "data": {"down": pressed, "key": key}}])
+        ctrl = {"type": "qcode", "data": "ctrl"}
+        downs = (True, False) if pressed else (True,)
+        self.qmp(
+            "input-send-event", events=[{"type": "key", "data": {"down": d, "key": ctrl}} for d in downs]
+        )
 
     def close(self):
         os.close(self.fd)
@@ -423,8 +385,8 @@ class QemuFaultBoard:
     """The firmware in QEMU behind a ``Relay`` on the link ``tmp/tiva``. Faults: the relay
     corrupts the PC's bytes, or stalls the board's serial line (the firmware runs on and its
     time with it, as the emulator's does under SIGSTOP; a SIGSTOP of QEMU would freeze the
-    guest's clock too, which no real board does); the button is the EVB's select key
-    (QMP); a restart is kill -9 and a fresh QEMU behind the same relay (the bridge's port
+    guest's clock too, which no real board does); the button is QEMU's gamepad key on
+    PF1 (QMP); a restart is kill -9 and a fresh QEMU behind the same relay (the bridge's port
     stays open, as the LaunchPad's debug-USB serial port does across an MCU reset)."""
 
     kind = "qemu"

@@ -157,7 +157,7 @@ def test_estop_latch_and_reset(board):
 
 
 def test_estop_button_latches_until_released_and_reset(board):
-    """The board's e-stop input (emulator: SIGUSR2; QEMU: the EVB's select key on PF1,
+    """The board's e-stop input (emulator: SIGUSR2; QEMU: its gamepad key on PF1,
     pressed over QMP) latches the e-stop; a reset while it is pressed leaves it latched. The
     input is sampled every 1 ms tick: each change is given 50 ms before the next frame."""
     board.exchange(stop_frame(1))

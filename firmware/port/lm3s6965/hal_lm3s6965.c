@@ -2,9 +2,13 @@
  * registers and address as the TM4C1294's) and SysTick; PWM, pumps and vacuum are a stub:
  * the outputs are kept in memory and the vacuum comes from the first-order model
  * (core/vacuum_model.c, the same parameters as the Python board: 60 kPa, tau 100 ms).
- * E-stop button: the EVB's "select" key on PF1 (active low, pull-up), as the TM4C1294's
- * USR_SW1 on PJ0; QEMU wires its gamepad key Ctrl to PF1 (qemu hw/arm/stellaris.c), so a
- * test presses it over QMP (input-send-event). */
+ * E-stop input: PF1, where QEMU wires its gamepad key Ctrl (the EVB's "select" key, qemu
+ * hw/arm/stellaris.c), read ACTIVE HIGH: QEMU drives that line inverted (key down = low)
+ * and leaves it low until the key's first event, so only active high starts released
+ * whatever the test does first. A test presses the e-stop with key down + up (line high)
+ * and releases it with key down (QMP input-send-event). On a real EVB (pull-up, key to
+ * ground) this polarity would read pressed at rest: this port is for QEMU only; the
+ * TM4C1294's USR_SW1 on PJ0 is active low. */
 #include "cortexm_regs.h"
 #include "hal.h"
 #include "systick.h"
@@ -18,13 +22,12 @@
 
 /* LM3S6965 datasheet (DS-LM3S6965): RCGC2 (System Control, offset 0x108; bit 5 = GPIO F),
  * GPIO port F at 0x40025000, GPIODATA with the address mask (offset pin mask << 2),
- * GPIODIR 0x400, GPIOPUR 0x510, GPIODEN 0x51C. */
+ * GPIODIR 0x400, GPIODEN 0x51C. */
 #define SYSCTL_RCGC2 REG32(0x400FE108u)
 #define GPIO_F 0x40025000u
 #define ESTOP_PIN 0x02u /* PF1 */
 #define GPIO_F_DATA_ESTOP REG32(GPIO_F + (ESTOP_PIN << 2))
 #define GPIO_F_DIR REG32(GPIO_F + 0x400u)
-#define GPIO_F_PUR REG32(GPIO_F + 0x510u)
 #define GPIO_F_DEN REG32(GPIO_F + 0x51Cu)
 
 static wbrd_vacuum_model_t vacuum;
@@ -40,7 +43,6 @@ void hal_init(void)
     SYSCTL_RCGC2 |= 1u << 5;
     (void)SYSCTL_RCGC2; /* a few cycles before the port is touched */
     GPIO_F_DIR &= ~(uint32_t)ESTOP_PIN;
-    GPIO_F_PUR |= ESTOP_PIN;
     GPIO_F_DEN |= ESTOP_PIN;
 }
 
@@ -55,5 +57,5 @@ void hal_set_outputs(const uint32_t high[HAL_N_PWM], uint8_t dir_bits, uint8_t p
 }
 
 void hal_read_vacuum(uint16_t q8[2]) { wbrd_vacuum_model_step(&vacuum, pumps_out, q8); }
-bool hal_estop_input(void) { return !(GPIO_F_DATA_ESTOP & ESTOP_PIN); }
+bool hal_estop_input(void) { return (GPIO_F_DATA_ESTOP & ESTOP_PIN) != 0; }
 bool hal_fault_input(void) { return false; }

@@ -5,7 +5,8 @@ face of the emulator (``wbrd_board_emulator``) and of the twin's board in HIL mo
 ``PtyBoard.poll(timeout)`` is one turn of the board's main loop, as the firmware runs it:
 read what the PC sent, feed it to the board core (replies go straight back), advance the
 core (watchdog, vacuum from ``vacuum_kpa`` if set, else the core's model), send the
-unsolicited telemetry at ``telemetry_rate``. ``start()`` runs the loop in a thread. Every
+unsolicited telemetry at ``telemetry_rate`` (the first at once: the power-on report, watchdog
+tripped, as the firmware sends it, so a PC sees a board reset). ``start()`` runs the loop in a thread. Every
 accepted frame is appended to ``applied`` (with what the board drives after it and the
 time it was applied), under ``cond`` (a threading.Condition: wait on it for new frames).
 
@@ -16,6 +17,7 @@ still gets through).
 
 from __future__ import annotations
 
+import math
 import os
 import select
 import threading
@@ -64,7 +66,7 @@ class PtyBoard:
         self.vacuum_kpa: Optional[Sequence[float]] = None
         self.corrupt_rx = False
         self.t0 = time.monotonic()
-        self._last_tx = 0.0
+        self._last_tx = -math.inf  # the power-on telemetry goes out at the first poll
         self._was_tripped = True
         self._running = False
         self._thread: Optional[threading.Thread] = None
