@@ -157,6 +157,14 @@ class Qemu:
             stderr=subprocess.STDOUT,
             text=True,
         )
+        try:
+            self._connect(sock)
+        except BaseException:
+            self.proc.kill()  # no QEMU outlives a failed start
+            self.proc.wait(10)
+            raise
+
+    def _connect(self, sock: Path) -> None:
         assert self.proc.stdout is not None
         line = self.proc.stdout.readline()
         m = re.search(r"char device redirected to (/dev/pts/\d+)", line)
