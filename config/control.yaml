@@ -52,6 +52,9 @@
       r_ctrl: 1.0
       q_obs: 1.0e-3              # Kalman process weight on the top of the chain (time-scaled, per sample)
       r_obs: 1.0e-6              # measurement noise variance, rad^2
+      # Delta_a of the law's K_a term: measurement (x_a - x*, paper eq. 23) | estimate (our
+      # extension: xhat_a - x*, the observer's position; camera noise reaches the law filtered)
+      error_source: measurement
       scalar_gain: false         # true: g = 1/b0 (scalar inertia) instead of D^-1(x_a)
       b0_inertia: 0.08           # kg m^2, scalar nominal inertia for scalar_gain
       barrier_gain: 2.0          # dimensionless: BLF term = -gain K_a z r^2/(1 - r^2), r = z/k (law.py)

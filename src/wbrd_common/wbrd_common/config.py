@@ -63,13 +63,31 @@ def _section_matches(key: str, node_name: str) -> bool:
     return key in ("**", node_name) or key.endswith("/" + node_name) or key == "**/" + node_name
 
 
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml: ~10x faster to parse
+_YAML_CACHE: Dict[tuple, Any] = {}
+
+
+def _read_yaml(path: Path) -> Any:
+    """A YAML file's document (a fresh copy), parsed once per content: a process reads
+    robot.yaml once for every node configuration it builds."""
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    doc = _YAML_CACHE.get(key)
+    if doc is None:
+        with open(path) as fh:
+            doc = yaml.load(fh, Loader=_LOADER) or {}
+        if len(_YAML_CACHE) > 64:
+            _YAML_CACHE.clear()
+        _YAML_CACHE[key] = doc
+    return copy.deepcopy(doc)
+
+
 def load_param_file(path: os.PathLike | str, node_name: str) -> Dict[str, Any]:
     """Nested parameters of ``node_name`` in one file (``/**`` first, then the node's)."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"parameter file not found: {path}")
-    with open(path) as fh:
-        doc = yaml.safe_load(fh) or {}
+    doc = _read_yaml(path)
     if not isinstance(doc, Mapping):
         raise ConfigError(f"{path}: top level must be a mapping of node names")
     out: Dict[str, Any] = {}

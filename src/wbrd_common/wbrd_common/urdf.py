@@ -20,8 +20,8 @@ equals that of link i+1 relative to link i about +y). The contract's mode-b numb
 
 from __future__ import annotations
 
+from html import escape  # (xml.sax.saxutils pulls in urllib.request: 40 ms of start-up)
 from typing import Optional, Sequence
-from xml.sax.saxutils import escape
 
 import numpy as np
 

@@ -151,6 +151,7 @@ class WbrdController:
         self._check_emf_mode(c)
         self._use_rho = c.disturbance_estimate
         self._dz_comp = float(h.dead_zone_comp)
+        self._error_from_estimate = h.error_source == "estimate"
         self._inertia_key = None
         self._inertia_at = (np.eye(5), np.ones(5), np.zeros(5))
 
@@ -440,7 +441,10 @@ class WbrdController:
 
     def _hadrc(self, xa, xhat, ref, delta):
         """eq. 23: tau = g^-1(x_a) a + G(x_a), a = -K_a Delta_a - K_b (xhat_b - x_b*) + h*
-        - rhohat_0 + a_blf, then the duty map."""
+        - rhohat_0 + a_blf, then the duty map. Delta_a = x_a - x* as in the paper, or (our
+        extension, ``hadrc.error_source: estimate``) xhat_a - x*: the observer's position, so
+        the camera's noise reaches the K_a term filtered by the observer (the supervisor's
+        guards and the adaptation keep the measured Delta)."""
         h = self.params.hadrc
         a = self.anchor
         ad = self.adapt[a]
@@ -452,6 +456,8 @@ class WbrdController:
             lo_m, hi_m = self._blf_bounds[a]
             z = xhat[0] + xhat[1] * h.barrier_horizon - x_ref
             a_blf = barrier_term(z, ka, x_ref - lo_m, hi_m - x_ref, h.barrier_gain)
+        if self._error_from_estimate:  # our extension (hadrc.error_source): the observer's position
+            delta = xhat[0] - x_ref
         acc = hadrc_accel(delta, xhat[1], ref[1], ref[2], xhat[2], ka, kb, self._use_rho, a_blf)
         V, lam, G = self._inertia(xa)
         tau = V.dot(lam * V.T.dot(acc))

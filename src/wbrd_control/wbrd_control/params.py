@@ -79,6 +79,11 @@ class HadrcParams:
     r_ctrl: float = param("riccati design: LQR input weight", gt=0.0)
     q_obs: float = param("riccati design: Kalman process weight on the chain top (per sample)", gt=0.0)
     r_obs: float = param("riccati design: measurement noise variance", "rad^2", gt=0.0)
+    error_source: str = param(
+        "Delta_a of the law's K_a term: measurement (x_a - x*, eq. 23) | estimate (xhat_a - x*, "
+        "our extension: the observer's position, less camera noise in the command)",
+        choices=("measurement", "estimate"),
+    )
     scalar_gain: bool = param("g = 1/b0 (scalar inertia) instead of D^-1(x_a)")
     b0_inertia: float = param("scalar nominal inertia for scalar_gain", "kg m^2", gt=0.0)
     barrier_gain: float = param("BLF term = -gain K_a z r^2/(1 - r^2)", ge=0.0, le=100.0)
