@@ -46,7 +46,7 @@
       p: 0                       # disturbance chain order (0 = classic 3-state ESO: chosen, see README "Control quality")
       gain_design: bandwidth     # bandwidth | riccati
       wc: [8.0, 8.0, 8.0, 8.0, 8.0]        # controller bandwidth, rad/s (K_a = wc^2, K_b = 2 wc)
-      wo: [20.0, 20.0, 20.0, 20.0, 20.0]   # observer bandwidth, rad/s (all poles at -wo, ZOH); with p = 0 the best of 10..25 on random twins through the camera (benchmarks/control_montecarlo.py)
+      wo: [15.0, 15.0, 15.0, 15.0, 15.0]   # observer bandwidth, rad/s (all poles at -wo, ZOH); with p = 0 and error_source estimate, 15 beat 12, 20 and 25 on 20 random twins through the camera (benchmarks/control_montecarlo.py)
       # riccati design weights (gain_design: riccati), scaled coordinates
       q_ctrl: [1.0, 1.0]         # LQR state weights [Delta_a, Delta_b] (time scaled by wc)
       r_ctrl: 1.0
@@ -54,7 +54,7 @@
       r_obs: 1.0e-6              # measurement noise variance, rad^2
       # Delta_a of the law's K_a term: measurement (x_a - x*, paper eq. 23) | estimate (our
       # extension: xhat_a - x*, the observer's position; camera noise reaches the law filtered)
-      error_source: measurement
+      error_source: estimate     # 20 random twins: median RMS 0.0239 -> 0.0215 rad with wo 15 (control_montecarlo.py)
       scalar_gain: false         # true: g = 1/b0 (scalar inertia) instead of D^-1(x_a)
       b0_inertia: 0.08           # kg m^2, scalar nominal inertia for scalar_gain
       barrier_gain: 2.0          # dimensionless: BLF term = -gain K_a z r^2/(1 - r^2), r = z/k (law.py)
@@ -69,7 +69,7 @@
       # Our extension (not in the paper): inverse of a PWM dead zone, applied duty =
       # duty + dead_zone_comp * tanh(duty / dead_zone_width); the observer is fed the torque of
       # the uncompensated duty (what the motor gives when its dead zone equals the compensation).
-      dead_zone_comp: 5.0        # counts, 0 = off; 5: RMS -11 % on random twins (dead zones 0..15), same energy
+      dead_zone_comp: 3.0        # counts, 0 = off; with error_source estimate: 0 / 2 / 3 / 5 compared on 20 random twins (dead zones 0..15): 3 as good as 2 in RMS and energy, 5 costs energy
       dead_zone_width: 2.0       # counts
     baseline:
       # Paper section 8 gains, read as duty counts per deg, per deg/s and per deg*s.

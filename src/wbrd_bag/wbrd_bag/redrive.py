@@ -67,7 +67,15 @@ def controller_params(
 
     rec = node_parameters(bag, "wbrd_controller")
     if rec is not None:
-        params = next(iter(rec.values()))["ros__parameters"]
+        from wbrd_control.params import with_missing_keys
+
+        params, filled = with_missing_keys(next(iter(rec.values()))["ros__parameters"])
+        if filled:
+            print(
+                f"wbrd_redrive: the bag was recorded before {', '.join(filled)} existed: "
+                "using the values that reproduce that controller",
+                file=sys.stderr,
+            )
     else:
         print(
             "wbrd_redrive: the bag holds no controller parameters (recorded before they were stored): "

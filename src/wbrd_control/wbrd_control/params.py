@@ -9,11 +9,12 @@ Units as in the file: rad, s, rad/s; degrees where the key ends in ``_deg``.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Optional, Tuple
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Tuple
 
 from wbrd_common import contract
 from wbrd_common.config import ConfigError, RobotConfig, config_dir, load_node_params
@@ -178,6 +179,27 @@ class ControllerParams:
 
 
 _ROBOT_SECTIONS = frozenset(f.name for f in dataclasses.fields(RobotParams))
+
+
+# Keys added after bags were first recorded, with the value that reproduces what the
+# controller did before the key existed: a bag's recorded parameters lack them, and re-drive
+# (wbrd_bag.redrive) fills them from here, not from today's defaults.
+BEFORE_KEY_EXISTED: Dict[str, Any] = {"hadrc.error_source": "measurement"}
+
+
+def with_missing_keys(values: Mapping[str, Any]) -> Tuple[Dict[str, Any], List[str]]:
+    """``values`` (nested) with the BEFORE_KEY_EXISTED keys it lacks filled in; the keys filled."""
+    out = copy.deepcopy(dict(values))
+    filled = []
+    for key, value in BEFORE_KEY_EXISTED.items():
+        *path, leaf = key.split(".")
+        cur = out
+        for k in path:
+            cur = cur.setdefault(k, {})
+        if leaf not in cur:
+            cur[leaf] = value
+            filled.append(key)
+    return out, filled
 
 
 def from_mapping(values: Mapping[str, Any], where: str = NODE) -> ControllerParams:
