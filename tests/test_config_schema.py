@@ -108,6 +108,15 @@ def test_build_refuses_unknown_missing_and_out_of_range():
         tc.build(SimParams, {**sim, "measurement": "lidar"})
 
 
+def test_direction_flip_is_five_booleans_default_none_flipped():
+    values = dict(_section("bridge.yaml", "wbrd_bridge"))
+    assert tc.build(BridgeParams, values).direction_flip == (False,) * 5  # wbrd_bringup writes it
+    with pytest.raises(cfg.ConfigError, match="direction_flip' has 4 entries, needs 5"):
+        tc.build(BridgeParams, {**values, "direction_flip": [False] * 4}, "bridge.yaml")
+    with pytest.raises(cfg.ConfigError, match=r"direction_flip\[1\]' = 1: must be true or false"):
+        tc.build(BridgeParams, {**values, "direction_flip": [False, 1, False, False, False]}, "bridge.yaml")
+
+
 @pytest.mark.parametrize(
     "pkg,exe,file,key,value,rng",
     [

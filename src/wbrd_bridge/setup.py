@@ -20,6 +20,7 @@ setup(
         "console_scripts": [
             'wbrd_bridge = wbrd_bridge.bridge_node:main',
             'wbrd_board_emulator = wbrd_bridge.board_emulator:main',
+            'wbrd_bringup = wbrd_bridge.bringup_node:main',
         ],
     },
 )

@@ -10,6 +10,14 @@ bridge tests and hardware-free sessions:
     wbrd_board_emulator --link /tmp/wbrd_tiva &
     ros2_ws/wbrd_graph.sh hw --port /tmp/wbrd_tiva
 
+**Joint model** (``--joint-states``; for bring-up, which needs the joint angles the real
+robot's camera measures): the emulator also stands in for the robot's joints and its camera
+(:class:`JointPlant`) and publishes ``joint_states`` every control period (stamped with the
+wall clock) through ``emulator_camera_node``. Options to drill a bring-up: ``--reverse 2,4``
+(those motors wired reversed: the board's positive duty turns them negative) and
+``--dead-zone 0,0,0,20,12`` (counts per joint, or one value: below it a motor gets no
+voltage, as in the twin's ``wbrd_sim.motor``).
+
 Signals (drills and fault tests): SIGUSR1 toggles a one-way link fault (every byte chunk
 from the PC arrives corrupted), SIGUSR2 toggles the board's e-stop input (a button: latches
 the e-stop while pressed). SIGSTOP/SIGCONT stall and resume the board as a hung firmware would.
@@ -21,9 +29,69 @@ import argparse
 import json
 import signal
 import sys
+import time
+from typing import Sequence
+
+import numpy as np
+
+from wbrd_common import config as cfg
+from wbrd_common.config import RobotConfig
+from wbrd_common.contract import N_JOINTS
+from wbrd_common.motor import DcMotor
 
 from .board import Board
+from .bringup import FRONT, REAR, load_moment
 from .pty_board import PtyBoard
+
+
+class JointPlant:
+    """The robot's joints behind the emulated board, quasi-static (no rclpy, no pybullet).
+
+    Lying flat on the floor (every angle 0). With both cups holding (or neither) the chain
+    is closed and nothing moves; with one cup holding the other side is free and each joint
+    turns at the steady speed of its motor against the free side's weight and the motor's
+    damping (back-EMF, viscous friction): ``w = (tau_m(d) + tau_load(q)) / (B_emf + b)``,
+    ``tau_m`` from the nominal ``DcMotor`` at rest, ``tau_load`` =
+    ``bringup.load_moment`` (pushing the angle positive, towards the floor). The floor
+    stops every angle at 0 (a positive angle would pitch the free side into it). Plant
+    deviations: ``reverse`` (joints 1..5 wired reversed) and ``dead_zone`` (counts: a
+    smaller |duty| gives no voltage).
+    """
+
+    def __init__(
+        self, robot: RobotConfig, reverse: Sequence[int] = (), dead_zone: Sequence[float] = (0.0,) * 5
+    ):
+        self.robot = robot
+        self.motor = DcMotor.from_params(robot.motor)
+        self.damping = self.motor.emf_damping + robot.motor.viscous_friction
+        self.sign = np.array([-1.0 if j + 1 in set(reverse) else 1.0 for j in range(N_JOINTS)])
+        self.dead_zone = np.broadcast_to(np.asarray(dead_zone, float), (N_JOINTS,)).copy()
+        self.q = np.zeros(N_JOINTS)
+
+    def step(self, duty: Sequence[float], pumps: Sequence[int], dt: float) -> np.ndarray:
+        if dt <= 0 or int(pumps[0]) == int(pumps[1]):
+            return self.q
+        anchor = REAR if pumps[0] else FRONT
+        d = self.sign * np.asarray(duty, float)
+        d = np.where(np.abs(d) >= self.dead_zone, d, 0.0)
+        tau = self.motor.torque_from_duty(d, 0.0)
+        load = np.array([load_moment(self.robot, self.q, j + 1, anchor) for j in range(N_JOINTS)])
+        self.q = np.minimum(self.q + (tau + load) / self.damping * dt, 0.0)
+        return self.q
+
+
+def _joint_list(text: str) -> list:
+    out = [int(v) for v in text.split(",") if v.strip()] if text else []
+    if any(not 1 <= j <= N_JOINTS for j in out):
+        raise argparse.ArgumentTypeError(f"joints are 1..{N_JOINTS}, got {text!r}")
+    return out
+
+
+def _dead_zone(text: str) -> list:
+    v = [float(x) for x in text.split(",")]
+    if len(v) not in (1, N_JOINTS) or any(x < 0 for x in v):
+        raise argparse.ArgumentTypeError(f"one value or {N_JOINTS} values >= 0, got {text!r}")
+    return v * N_JOINTS if len(v) == 1 else v
 
 
 def main(argv=None) -> int:
@@ -31,8 +99,18 @@ def main(argv=None) -> int:
     ap.add_argument("--link", help="create this symlink to the pty slave")
     ap.add_argument("--watchdog", type=float, default=0.25, help="board watchdog, s")
     ap.add_argument("--telemetry-rate", type=float, default=10.0, help="unsolicited telemetry, Hz")
+    ap.add_argument("--joint-states", action="store_true", help="joint model: publish joint_states")
+    ap.add_argument("--reverse", type=_joint_list, default=[], help="joints wired reversed, e.g. 2,4")
+    ap.add_argument("--dead-zone", type=_dead_zone, default=[0.0], help="counts, one or per joint")
     a = ap.parse_args(argv)
     board = Board(watchdog_s=a.watchdog)
+    plant = camera = None
+    if a.joint_states:
+        robot = cfg.load_robot()
+        plant = JointPlant(robot, a.reverse, a.dead_zone)
+        from .emulator_camera_node import EmulatorCamera
+
+        camera = EmulatorCamera()
     pty = PtyBoard(board, a.link, a.telemetry_rate, on_event=lambda ev: print(json.dumps(ev), flush=True))
     print(f"PTY {pty.path}", flush=True)
     running = [True]
@@ -53,10 +131,22 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGUSR1, toggle_corrupt)
     signal.signal(signal.SIGUSR2, toggle_estop)
     try:
+        t_prev = t_pub = time.monotonic()
         while running[0]:
             pty.poll(0.002)
+            if plant is not None and camera is not None:
+                now = time.monotonic()
+                duty, pumps = pty.outputs()
+                plant.step(duty, pumps, now - t_prev)
+                t_prev = now
+                if now >= t_pub:
+                    camera.publish(plant.q)
+                    t_pub += plant.robot.control_period
+                    t_pub = max(t_pub, now)
     finally:
         pty.close()
+        if camera is not None:
+            camera.close()
     return 0
 
 

@@ -28,6 +28,10 @@ and the safe frame instead. If no actuation arrives for ``command_timeout`` the 
 sends the safe frame and repeats it every ``keepalive_period`` while idle, so the board's
 own watchdog trips only when the bridge or the link is gone.
 
+**Direction flip** (``direction_flip``, per joint, written by ``wbrd_bringup``): a motor wired
+reversed has its duty negated in every frame sent and in the duty the board reports back,
+so on every topic a positive duty still drives the angle positive (the contract's sign).
+
 **E-stop**: latched by the ``estop`` topic (std_msgs/Bool, true), the ``~/estop`` service
 (std_srvs/Trigger) or the board reporting its e-stop (a button: the telemetry's e-stop
 flag). While latched only the e-stop safe frame goes out (PWM off, pumps holding, the
@@ -41,6 +45,7 @@ from __future__ import annotations
 import time
 from typing import Any, Dict, Optional
 
+import numpy as np
 import serial
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
@@ -71,6 +76,7 @@ class Bridge(LifecycleNode):
         p, _ = wros.declare_typed(self, BridgeParams)
         self.cfg: BridgeParams = p
         self.port_name = p.port
+        self.flip = np.array([-1.0 if f else 1.0 for f in p.direction_flip])  # contract <-> board duty
         self.port: Optional[serial.SerialBase] = None
         self.health = LinkHealth(
             HealthConfig(p.seq_stuck_frames, p.frame_error_limit, p.error_window, p.healthy_reports)
@@ -218,7 +224,7 @@ class Bridge(LifecycleNode):
             duty = check_duty(duty)
             check_actuation(duty, pumps)
             seq = self._next_seq()
-            frame = encode_command(duty, pumps, seq, enable=enable)
+            frame = encode_command(duty * self.flip, pumps, seq, enable=enable)
         except (ProtocolError, wros.ContractError) as exc:
             self.refused += 1
             self.get_logger().error(f"refused actuation ({exc}): sending the safe frame")
@@ -303,7 +309,7 @@ class Bridge(LifecycleNode):
         if stamp is not None:
             msg.applied_stamp = stamp
         msg.last_seq = t.seq & 0xFF
-        msg.duty = [int(d) for d in t.duty]
+        msg.duty = [int(d * f) for d, f in zip(t.duty, self.flip)]
         msg.rear_pump, msg.front_pump = bool(t.pumps[0]), bool(t.pumps[1])
         msg.rear_vacuum_kpa, msg.front_vacuum_kpa = float(t.vacuum_kpa[0]), float(t.vacuum_kpa[1])
         msg.rear_sealed, msg.front_sealed = bool(t.sealed[0]), bool(t.sealed[1])

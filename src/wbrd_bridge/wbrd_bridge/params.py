@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Tuple
 
 from wbrd_common.typed_config import param
 
@@ -11,6 +12,11 @@ from wbrd_common.typed_config import param
 class BridgeParams:
     port: str = param("serial device or pyserial URL of the TIVA board")
     baud: int = param("serial baud rate", "baud", ge=1200, le=4_000_000)
+    direction_flip: Tuple[bool, ...] = param(
+        "per joint 1..5: the motor is wired reversed, so the bridge negates its duty in every frame "
+        "and in board/state (wbrd_bringup measures and writes it)",
+        length=5,
+    )
     autostart: bool = param("configure + activate at start (no lifecycle CLI on pip installs)")
     command_timeout: float = param("no command for this long -> safe frame", "s", gt=0.0, le=5.0)
     keepalive_period: float = param(
