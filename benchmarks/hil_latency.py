@@ -11,6 +11,15 @@ answer is identified as in HIL: the first enabled frame the board accepts after 
 measurement). ``serial_rtt_ms`` = a command frame written to the pty -> its telemetry
 reply read back (this process <-> the board thread). Target: median <= 5 ms.
 
+While it waits for the answer this process only waits on the board's condition variable
+(its node has nothing to receive): spinning an executor here would hold the GIL the board's
+thread needs to read the pty, adding this process's own contention to the figure (it was
+about 1-2 ms of the p99 before). Profile of the path (temporary timestamps in the nodes, 300
+measurements, 2-core box at load ~1): measurement published -> controller callback 1.3 ms,
+controller step + actuation published 0.9 ms, -> bridge callback 0.5-1.0 ms, bridge
+callback -> frame written 0.4 ms, -> board applies 0.35 ms (medians). The executor wake-ups
+of the two Python nodes (DDS -> rclpy callback) are half of it.
+
 Prints progress on stderr and, as the LAST line of stdout, one JSON object:
 measurement_to_board_ms_median, measurement_to_board_ms_p99, serial_rtt_ms_median (+ counts).
 
@@ -59,7 +68,8 @@ def main() -> int:
         seal_off_kpa=25.0,
         vacuum_kpa=(60.0, 60.0),
     )
-    domain = random.randint(150, 230)
+    base = os.environ.get("WBRD_TEST_DOMAIN_BASE")
+    domain = int(base) + 9 if base else random.randint(150, 230)
     env = launcher.node_env(config, domain)
     for k, v in env.items():
         if k.startswith(("ROS_", "FASTDDS_")):
@@ -104,7 +114,7 @@ def main() -> int:
             mark = board.mark()
             now = time.time()
             pub.publish(wros.joint_state(wros.sec_to_stamp(now), position=q))
-            f = board.wait_answer(mark, 1.0, idle=lambda: ex.spin_once(timeout_sec=0))
+            f = board.wait_answer(mark, 1.0)
             if f is not None and i >= 10:
                 lat.append((f.wall - now) * 1e3)
             if i % 100 == 0:
@@ -120,7 +130,11 @@ def main() -> int:
                 p.wait(10)
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
-    # serial round trip: this process <-> the board's thread, over the same pty
+    # serial round trip: this process <-> the board's thread, over the same pty; the board's
+    # watchdog has tripped once the bridge is gone, so the first frame re-arms with any seq
+    deadline = time.monotonic() + 2.0
+    while not board.status()["watchdog"] and time.monotonic() < deadline:
+        time.sleep(0.01)
     port = serial.serial_for_url(link, 115200, timeout=0)
     dec = FrameDecoder()
     port.read(65536)
@@ -136,11 +150,13 @@ def main() -> int:
     board.close()
     out = {
         "measurement_to_board_ms_median": round(float(np.median(lat)), 3) if lat else None,
+        "measurement_to_board_ms_p90": round(float(np.percentile(lat, 90)), 3) if lat else None,
         "measurement_to_board_ms_p99": round(float(np.percentile(lat, 99)), 3) if lat else None,
         "serial_rtt_ms_median": round(float(np.median(rtt)), 3) if rtt else None,
         "measurements": len(lat),
         "rtt_samples": len(rtt),
         "target_median_ms": 5.0,
+        "loadavg_1min": round(os.getloadavg()[0], 2),
     }
     print(json.dumps(out))
     return 0 if lat and rtt else 1
