@@ -291,6 +291,42 @@ def test_dry_run_sends_nothing_and_no_camera_is_a_clear_error(domain, tmp_path):
 
 
 @pytest.mark.graph
+def test_nothing_moves_without_a_yes_at_the_prompt(domain, tmp_path):
+    """On a terminal: 'n' skips a step, 'q' quits (exit 130); no duty was ever sent."""
+    import os
+
+    shutil.copytree(CONFIG, tmp_path / "config")
+    emu = Emulator(tmp_path, domain, "--joint-states")
+    master, slave = os.openpty()
+    try:
+        p = subprocess.Popen(
+            [
+                str(executable("wbrd_bridge", "wbrd_bringup")),
+                "--port",
+                str(emu.link),
+                "--config-dir",
+                str(tmp_path / "config"),
+            ],
+            stdin=slave,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=ros_env(domain),
+        )
+        os.write(master, b"n\nn\nq\n")  # rear pump: no, front pump: no, joint 1: quit
+        out, err = p.communicate(timeout=120)
+        _assert_left_safe(emu)
+    finally:
+        os.close(master)
+        os.close(slave)
+        emu.stop()
+    assert p.returncode == 130, err
+    assert err.count("[y/n/q]") == 3 and _report(out)["pumps"] == [] and _report(out)["joints"] == []
+    assert not any(any(a["duty"]) for a in emu.applied())
+    assert (tmp_path / "config" / "bridge.yaml").read_text() == (CONFIG / "bridge.yaml").read_text()
+
+
+@pytest.mark.graph
 @pytest.mark.slow
 def test_bringup_against_the_hil_twin(domain, tmp_path):
     """The twin behind the serial link (plant + board core on a pty), its images through the

@@ -124,7 +124,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def _prompt(question: str) -> bool:
     while True:
-        ans = input(f"{question} [y/n/q] ").strip().lower()
+        print(f"{question} [y/n/q] ", end="", file=sys.stderr, flush=True)  # stdout: the report
+        line = sys.stdin.readline()
+        if not line:  # end of input: nothing more is confirmed
+            raise KeyboardInterrupt
+        ans = line.strip().lower()
         if ans in ("y", "yes"):
             return True
         if ans in ("n", "no", ""):
