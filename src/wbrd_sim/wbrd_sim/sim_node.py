@@ -244,12 +244,22 @@ class SimNode(Node):
         if not self._recorder_ready(meas):
             return False
         if self.board is not None:
-            # HIL: the bridge has activated (its re-arm frame came in) and the graph is up (a
-            # controller listens to joint_states: graph discovery, no data reaches the plant)
-            return (
+            # HIL: a frame came in over the link (the bridge activated, or the bring-up tool) and
+            # the graph is up (someone listens to joint_states: graph discovery, no data reaches
+            # the plant). With the bridge in the graph, also a controller's actuation publisher
+            # and the bridge's subscription to it: else, on a loaded box, the first answers
+            # reach the recorder but not yet the bridge, and the board applies nothing for a while.
+            if not (
                 self.board.mark() > 0
                 and self.pubs[meas].get_subscription_count() > 0
                 and self.count_subscribers(self.resolve_topic_name("joint_states")) > 0
+            ):
+                return False
+            if "wbrd_bridge" not in self.get_node_names():
+                return True
+            act = self.resolve_topic_name("actuation")
+            return self.count_publishers(act) > 0 and any(
+                i.node_name == "wbrd_bridge" for i in self.get_subscriptions_info_by_topic(act)
             )
         return (
             self.count_publishers(self.resolve_topic_name("actuation")) > 0
