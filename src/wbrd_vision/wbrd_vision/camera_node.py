@@ -85,6 +85,8 @@ class CameraNode(Node):
                 raise ConfigError(str(exc)) from exc
             self.create_timer(1.0 / v.fps, self._on_timer)
         self._stats_reset()
+        self._last_answer: Optional[tuple] = None  # (stamp, angles) of the last frame processed
+        self.n_repeated = 0  # frames received again with the stamp just answered
         self.total_frames = 0
         self._last_error = ""
         self._reason = ""
@@ -96,6 +98,13 @@ class CameraNode(Node):
 
     # ------------------------------------------------------------------ frames
     def _on_image(self, msg) -> None:
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if self._last_answer is not None and self._last_answer[0] == key:
+            # the same frame again (the twin re-sends a measurement whose answer was late):
+            # the same answer, and the pipeline's tracking state does not see the frame twice
+            self.pub_js.publish(wros.joint_state(msg.header.stamp, position=self._last_answer[1]))
+            self.n_repeated += 1
+            return
         try:
             rgb = image_to_rgb(msg)
         except Exception as exc:  # noqa: BLE001 - any undecodable frame: NaN answer, logged
@@ -139,6 +148,7 @@ class CameraNode(Node):
         if angles.shape != (5,):
             angles = np.full(5, np.nan)
         self.pub_js.publish(wros.joint_state(header.stamp, position=angles))
+        self._last_answer = ((header.stamp.sec, header.stamp.nanosec), angles)
         dt = time.perf_counter() - t0
         self.n_frames += 1
         self.total_frames += 1
@@ -177,6 +187,7 @@ class CameraNode(Node):
             "source": self.source_kind,
             "method": self.method.value,
             "frames": self.total_frames,
+            "repeated_frames": self.n_repeated,  # same stamp again: answered from the last result
             "fps": f"{n / period:.2f}",
             "detection_rate": f"{rate:.3f}",
             "valid_joint_fraction": f"{self.n_valid_joints / (5 * n):.3f}" if n else "0",
