@@ -58,8 +58,12 @@ class QoSSpec:
         return QoSSpec(self.reliability, self.reader_durability or self.durability, self.depth)
 
 
-# lock-step needs every sample: reliable; history for the recorder: transient-local writers
-SENSOR = QoSSpec("reliable", "transient_local", 10, reader_durability="volatile")
+# lock-step needs every sample: reliable; history for the recorder: transient-local writers.
+# SENSOR keeps 10 s at 20 Hz: on a loaded machine a recorder's reader can match a writer a
+# few seconds late (a lost discovery announcement waits for the next one, ~3 s), and the
+# run's first ticks must still reach the bag. (Images: 2; the twin waits for the recorder's
+# reader on its measurement topic before the first tick.)
+SENSOR = QoSSpec("reliable", "transient_local", 200, reader_durability="volatile")
 IMAGE = QoSSpec("reliable", "transient_local", 2, reader_durability="volatile")
 LATCHED = QoSSpec("reliable", "transient_local", 1)
 CLOCK = QoSSpec("reliable", "volatile", 1)
