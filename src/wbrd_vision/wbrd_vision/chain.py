@@ -97,6 +97,20 @@ def _hypotheses(colour_seq: Tuple[int, ...], counts: Tuple[int, ...]) -> np.ndar
     return arr[np.argsort((arr < 0).sum(axis=1), kind="stable")]
 
 
+@lru_cache(maxsize=256)
+def _tiers(colour_seq: Tuple[int, ...], counts: Tuple[int, ...]) -> Tuple[Tuple[int, np.ndarray], ...]:
+    """The hypotheses of ``_hypotheses`` as global candidate indices (candidates sorted by
+    colour, -1 = hidden), grouped by number of hidden markers: ((n_hidden, (H_n, 7)), ...)."""
+    loc = _hypotheses(colour_seq, counts)
+    offs = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    glob = np.where(loc >= 0, loc + offs[np.asarray(colour_seq)], -1)
+    hidden = (loc < 0).sum(axis=1)
+    tiers = tuple((int(n), glob[hidden == n]) for n in np.unique(hidden))
+    for _, g in tiers:
+        g.flags.writeable = False  # cached: shared by every caller
+    return tiers
+
+
 @dataclass
 class ChainFit:
     points: np.ndarray  # (7, 2) work coordinates, NaN = hidden
@@ -125,19 +139,15 @@ def fit_chain(
     colour = np.asarray(colour, dtype=np.int64)
     order = np.argsort(colour, kind="stable")  # candidates grouped by colour
     counts = tuple(int(x) for x in np.bincount(colour, minlength=n_colours)[:n_colours])
-    offs = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    loc = _hypotheses(seq, counts)  # (H, 7) indices local to each colour, fewest hidden first
-    glob = np.where(loc >= 0, loc + offs[np.asarray(seq)], -1)
     pts = np.asarray(xy, float).reshape(-1, 2)[order]
-    hidden = (loc < 0).sum(axis=1)
     lam = cfg.chain["missing_penalty"]
     best = None
     # tiers by number of hidden markers: cost >= missing_penalty * hidden, so once a tier has
     # a fit cheaper than the next tier's floor, no later tier can win
-    for n in np.unique(hidden):
+    for n, glob in _tiers(seq, counts):
         if best is not None and best.cost <= lam * n:
             break
-        fit = _score(glob[hidden == n], pts, cfg, scale_prior)
+        fit = _score(glob, pts, cfg, scale_prior)
         if fit is not None and (best is None or fit.cost < best.cost):
             best = fit
     if best is not None and np.count_nonzero(best.index >= 0) < 2:
@@ -257,12 +267,11 @@ class JointFilter:
         self.Q = q * q * np.array([[0.25, 0.5], [0.5, 1.0]])
         self.rate_var = np.radians(float(ch["rebuild_rate_deg"])) ** 2
         self.max_age = int(ch["rebuild_max_age"])
-        self.F = np.array([[1.0, 1.0], [0.0, 1.0]])
         self.reset()
 
     def reset(self) -> None:
         self.x = np.zeros((5, 2))
-        self.P = np.tile(np.eye(2), (5, 1, 1))
+        self.P = _EYES.copy()
         self.known = np.zeros(5, bool)
         self.age = np.full(5, 10**6)
 
@@ -275,8 +284,8 @@ class JointFilter:
 
     def predict(self) -> None:
         """One frame ahead."""
-        self.x = self.x @ self.F.T
-        self.P = self.F @ self.P @ self.F.T + self.Q
+        self.x = self.x @ _F.T
+        self.P = _F @ self.P @ _F.T + self.Q
         self.age += 1
         self.known &= self.age <= self.max_age
 
@@ -286,18 +295,30 @@ class JointFilter:
 
     def update(self, j: int, z: float, r: float) -> None:
         """Fuse a measurement z (rad) of joint j's angle with variance r (rad^2)."""
-        if not (np.isfinite(z) and r > 0):
-            return
-        if not self.known[j]:
-            self.x[j] = (z, 0.0)
-            self.P[j] = np.diag([r, self.rate_var])
+        self.update_many(np.array([j]), np.array([z], float), np.array([r], float))
+
+    def update_many(self, js: np.ndarray, z: np.ndarray, r: np.ndarray) -> None:
+        """``update`` for distinct joints js at once (z, r per joint)."""
+        ok = np.isfinite(z) & (r > 0)
+        if not ok.all():
+            js, z, r = js[ok], z[ok], r[ok]
+        new = ~self.known[js]
+        if new.any():
+            jn = js[new]
+            self.x[jn, 0], self.x[jn, 1] = z[new], 0.0
+            self.P[jn] = 0.0
+            self.P[jn, 0, 0], self.P[jn, 1, 1] = r[new], self.rate_var
+            js_old = ~new
+            jo, zo, ro = js[js_old], z[js_old], r[js_old]
         else:
-            P = self.P[j]
-            k = P[:, 0] / (P[0, 0] + r)
-            self.x[j] = self.x[j] + k * (z - self.x[j, 0])
-            self.P[j] = P - np.outer(k, P[0, :])
-        self.known[j] = True
-        self.age[j] = 0
+            jo, zo, ro = js, z, r
+        if jo.size:
+            P = self.P[jo]
+            k = P[:, :, 0] / (P[:, 0, 0] + ro)[:, None]
+            self.x[jo] = self.x[jo] + k * (zo - self.x[jo, 0])[:, None]
+            self.P[jo] = P - k[:, :, None] * P[:, None, 0, :]
+        self.known[js] = True
+        self.age[js] = 0
 
     def fuse_posterior(self, j: int, theta: float, var: float, prior: Tuple[float, float]) -> None:
         """Take a posterior (theta, var) that already includes this frame's prior: the
@@ -310,6 +331,8 @@ class JointFilter:
         self.update(j, r * (theta / var - prior[0] / prior[1]), r)
 
 
+_EYES = np.tile(np.eye(2), (5, 1, 1))
+_F = np.array([[1.0, 1.0], [0.0, 1.0]])  # constant velocity, one frame
 _GRID_STEP = np.radians(0.05)
 
 

@@ -42,6 +42,7 @@ rejected as ``partial``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from statistics import median
 from typing import List, Optional, Sequence, Tuple
 
@@ -52,8 +53,11 @@ from .params import VisionConfig
 
 
 def _components(mask: np.ndarray):
-    """8-connected components with stats (Grana's algorithm: ~3x faster here than the default)."""
-    return cv2.connectedComponentsWithStatsWithAlgorithm(mask, 8, cv2.CV_32S, cv2.CCL_GRANA)
+    """8-connected components with stats (Grana's algorithm: ~3x faster here than the default;
+    16-bit labels, ~2x faster again, wherever the most labels an image can have fit in them)."""
+    h, w = mask.shape[:2]
+    ltype = cv2.CV_16U if ((h + 1) // 2) * ((w + 1) // 2) < 65535 else cv2.CV_32S
+    return cv2.connectedComponentsWithStatsWithAlgorithm(mask, 8, ltype, cv2.CCL_GRANA)
 
 
 @dataclass
@@ -87,10 +91,12 @@ class Segmenter:
         self.sv_hi = np.array([255, 255, 255], np.uint8)
         k = int(cfg.blobs["morph_kernel"])
         self.kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k)) if k > 1 else None
+        self.kernel2 = cv2.getStructuringElement(cv2.MORPH_RECT, (2 * k - 1, 2 * k - 1)) if k > 1 else None
         self.cal_gains = np.asarray(cfg.calibration.white_balance, float)
         self.gains = self.cal_gains.copy()
         self._wb_lut: Optional[np.ndarray] = None
         self._set_lut()
+        self._bounds: dict = {}  # strip inRange bounds by (window side, pitch, colours)
 
     # ------------------------------------------------------------------ white balance
     def _set_lut(self) -> None:
@@ -106,15 +112,14 @@ class Segmenter:
         if self.cfg.hsv_auto_wb:
             h, w = rgb.shape[:2]
             step = max(1, int(np.sqrt(h * w / 2500.0)))  # ~2500 samples
-            sample = rgb[step // 2 :: step, step // 2 :: step].reshape(-1, 3)
-            med = np.median(sample, axis=0) * g
+            med = channel_medians(rgb[step // 2 :: step, step // 2 :: step]) * g
             lo = 12.0
             if np.all(med > lo) and np.all(med < 250.0):
                 auto = np.mean(med) / med
                 mx = float(self.cfg.hsv_wb_max_gain)
                 if np.any(np.abs(auto - 1.0) > self.cfg.hsv_wb_deadband):
                     g = g * np.clip(auto, 1.0 / mx, mx)
-        if not np.allclose(g, self.gains, atol=2e-3):
+        if np.any(np.abs(g - self.gains) > 2e-3 + 1e-5 * np.abs(self.gains)):  # np.allclose, faster
             self.gains = g
             self._set_lut()
         return self.gains
@@ -150,10 +155,14 @@ class Segmenter:
         return cv2.bitwise_and(ids, valid)
 
     def _clean(self, mask: np.ndarray) -> np.ndarray:
+        """Opening then closing with the k x k square: erode k, dilate k, dilate k, erode k,
+        done as erode k, dilate 2k-1, erode k (two dilations by a square are one by the larger
+        square, also at the image border)."""
         if self.kernel is None:
             return mask
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self.kernel)
-        return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self.kernel)
+        mask = cv2.erode(mask, self.kernel)
+        mask = cv2.dilate(mask, self.kernel2)
+        return cv2.erode(mask, self.kernel)
 
     # ------------------------------------------------------------------ full frame
     def detect(self, rgb: np.ndarray, ref_area: Optional[float] = None) -> List[Blob]:
@@ -170,11 +179,20 @@ class Segmenter:
         f = self.factor(w)
         small = rgb if f == 1 else cv2.resize(rgb, (w // f, h // f), interpolation=cv2.INTER_AREA)
         sx, sy = w / small.shape[1], h / small.shape[0]
+        b = self.cfg.blobs
         ids = self.label_colours(small)
-        union = self._clean(cv2.compare(ids, 0, cv2.CMP_GT))
+        fg = cv2.compare(ids, 0, cv2.CMP_GT)
+        # clean-up and components only inside the box of the marker-coloured pixels plus
+        # the clean-up's reach: the same components as over the whole image (opening and
+        # closing never leave that box), in a fraction of the time
+        bx, by, bw0, bh0 = cv2.boundingRect(fg)
+        pad = 2 * int(b["morph_kernel"]) + 1
+        ox, oy = max(bx - pad, 0), max(by - pad, 0)
+        ex, ey = min(bx + bw0 + pad, fg.shape[1]), min(by + bh0 + pad, fg.shape[0])
+        ids = ids[oy:ey, ox:ex]
+        union = self._clean(np.ascontiguousarray(fg[oy:ey, ox:ex]))
         d_small = self.expected_diameter(w) / sx
         exp_area = np.pi * d_small**2 / 4.0
-        b = self.cfg.blobs
         a_min, a_max = b["area_min_factor"] * exp_area, b["area_max_factor"] * exp_area
         if ref_area is not None:  # a learnt marker area widens the window around it
             a_min = min(a_min, 0.3 * ref_area / (sx * sy))
@@ -192,16 +210,20 @@ class Segmenter:
             return ""
 
         def add(ci, cx, cy, area, reason):
-            out.append(Blob(ci, (cx + 0.5) * sx - 0.5, (cy + 0.5) * sy - 0.5, area * sx * sy, reason))
+            out.append(
+                Blob(ci, (cx + ox + 0.5) * sx - 0.5, (cy + oy + 0.5) * sy - 0.5, area * sx * sy, reason)
+            )
 
-        for j in np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= a_lo) + 1:
-            x0, y0, bw, bh, area = (int(v) for v in stats[j])
+        stl = stats.tolist()
+        for j in (np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= a_lo) + 1).tolist():
+            x0, y0, bw, bh, area = stl[j]
             lab = labels[y0 : y0 + bh, x0 : x0 + bw] == j
             box = ids[y0 : y0 + bh, x0 : x0 + bw]
             counts = np.bincount(box[lab], minlength=ncol)[1:]
-            ci = int(np.argmax(counts))
+            cl = counts.tolist()
+            ci = cl.index(max(cl))  # the first of the largest, as argmax
             reason = judge(area, bw, bh)
-            mixed = counts.sum() - counts[ci] > b["ambiguous_frac"] * area
+            mixed = sum(cl) - cl[ci] > b["ambiguous_frac"] * area
             if reason == "too_large" or mixed:
                 # split by colour inside the box (touching markers, a marker on a coloured patch)
                 for c in np.flatnonzero(counts >= a_lo):
@@ -217,10 +239,10 @@ class Segmenter:
             add(ci, cx, cy, area, reason)
         if f > 1:
             half = max(3, int(round(0.9 * self.expected_diameter(w))))
-            for bl in out:
-                if bl.reason:
-                    continue
-                r = self.refine(rgb, bl.colour, bl.x, bl.y, half)
+            todo = [bl for bl in out if not bl.reason]
+            for bl, r in zip(
+                todo, self.refine_many(rgb, [(bl.colour, bl.x, bl.y) for bl in todo], half, gap=4)
+            ):
                 if r is None:
                     bl.coarse = True  # e.g. a merged blob larger than the window: judged by area next
                 else:
@@ -241,39 +263,116 @@ class Segmenter:
 
         Full resolution; the window is clipped to the image. Returns None if no blob.
         """
+        return self.refine_many(rgb, [(colour, x, y)], half, area_range)[0]
+
+    def refine_many(
+        self,
+        rgb: np.ndarray,
+        requests: Sequence[Tuple[int, float, float]],
+        half: int,
+        area_range: Optional[Tuple[float, float]] = None,
+        gap: int = 1,
+    ) -> List[Optional[Tuple[float, float, float]]]:
+        """``refine`` for several (colour, x, y) at once, one result (or None) per request.
+
+        The windows are copied side by side into one strip, ``gap`` empty columns apart, so
+        the colour conversion, the thresholds (per-window bounds) and the connected components
+        run once for all of them; OpenCV's cost per call, not per pixel, dominates at this
+        size. Each window's blob is the same as if it were searched alone. ``gap >= 4`` lets
+        the soft centroids of blobs that fill their whole window work on the strip in place
+        (no soft-centroid ring crosses 4 columns).
+        """
         h, w = rgb.shape[:2]
-        xi, yi = int(round(x)), int(round(y))
-        x0, x1 = max(xi - half, 0), min(xi + half + 1, w)
-        y0, y1 = max(yi - half, 0), min(yi + half + 1, h)
-        if x1 - x0 < 3 or y1 - y0 < 3:
-            return None
-        roi = np.ascontiguousarray(rgb[y0:y1, x0:x1])
-        hsv = cv2.cvtColor(self.balance(roi), cv2.COLOR_RGB2HSV)
-        m = cv2.inRange(hsv, self.lo[colour], self.hi[colour])
+        side = 2 * half + 1
+        pitch = side + max(gap, 1)
+        out: List[Optional[Tuple[float, float, float]]] = [None] * len(requests)
+        wins = []
+        for i, (colour, x, y) in enumerate(requests):
+            xi, yi = int(round(x)), int(round(y))
+            x0, x1 = max(xi - half, 0), min(xi + half + 1, w)
+            y0, y1 = max(yi - half, 0), min(yi + half + 1, h)
+            if x1 - x0 >= 3 and y1 - y0 >= 3:
+                wins.append((i, int(colour), float(x), float(y), x0, x1, y0, y1))
+        if not wins:
+            return out
+        k = len(wins)
+        strip = np.zeros((side, pitch * k, 3), np.uint8)
+        for s, (_, _, _, _, x0, x1, y0, y1) in enumerate(wins):
+            strip[: y1 - y0, s * pitch : s * pitch + x1 - x0] = rgb[y0:y1, x0:x1]
+        hsv = cv2.cvtColor(self.balance(strip), cv2.COLOR_RGB2HSV)
+        lo, hi = self._strip_bounds(side, pitch, tuple(wv[1] for wv in wins))
+        m = cv2.inRange(hsv, lo, hi)
+        for s, (_, _, _, _, x0, x1, y0, y1) in enumerate(wins):  # outside the (clipped) window
+            m[:, s * pitch + x1 - x0 : (s + 1) * pitch] = 0
+            m[y1 - y0 :, s * pitch : (s + 1) * pitch] = 0
         n, labels, stats, cents = _components(m)
         if n <= 1:
-            return None
-        areas = stats[1:, cv2.CC_STAT_AREA].astype(float)
-        c = cents[1:] + (x0, y0)
+            return out
+        st = stats[1:]
+        slot = st[:, cv2.CC_STAT_LEFT] // pitch  # no component crosses the empty columns
+        areas = st[:, cv2.CC_STAT_AREA].astype(float)
         ok = areas >= 3
         if area_range is not None:
             ok &= (areas >= area_range[0]) & (areas <= area_range[1])
-        if not np.any(ok):
-            return None
-        d2 = np.where(ok, (c[:, 0] - x) ** 2 + (c[:, 1] - y) ** 2, np.inf)
-        j = int(np.argmin(d2))
-        # a component touching the window edge is cut: its centroid is biased
-        sx0, sy0, sw, sh = stats[j + 1, :4]
-        if (
-            (sx0 == 0 and x0 > 0)
-            or (sy0 == 0 and y0 > 0)
-            or (sx0 + sw == x1 - x0 and x1 < w)
-            or (sy0 + sh == y1 - y0 and y1 < h)
-        ):
-            return None
-        soft = soft_centroid(hsv, labels == j + 1)
-        cx, cy = (float(c[j, 0]), float(c[j, 1])) if soft is None else (soft[0] + x0, soft[1] + y0)
-        return cx, cy, float(areas[j])
+        win = np.array([wv[2:] for wv in wins], dtype=float)  # x, y, x0, x1, y0, y1 per window
+        wi = win[slot]
+        cx = cents[1:, 0] - slot * pitch + wi[:, 2]  # image coordinates
+        cy = cents[1:, 1] + wi[:, 4]
+        d2 = np.where(ok, (cx - wi[:, 0]) ** 2 + (cy - wi[:, 1]) ** 2, np.inf)
+        order = np.lexsort((d2, slot))  # per window, nearest first (ties: lowest label, as alone)
+        ss = slot[order]
+        first = np.flatnonzero(np.concatenate([[True], ss[1:] != ss[:-1]]))
+        stl = st.tolist()
+        boxes: List[Tuple[int, int, int, int, int]] = []
+        found = []
+        wins_of = []
+        clipped = False
+        for s, j in zip(ss[first].tolist(), order[first].tolist()):
+            if not np.isfinite(d2[j]):
+                continue
+            i, _, _, _, x0, x1, y0, y1 = wins[s]
+            sx0, sy0, sw, sh = stl[j][:4]
+            lx = sx0 - s * pitch
+            # a component touching the window edge is cut: its centroid is biased
+            if (
+                (lx == 0 and x0 > 0)
+                or (sy0 == 0 and y0 > 0)
+                or (lx + sw == x1 - x0 and x1 < w)
+                or (sy0 + sh == y1 - y0 and y1 < h)
+            ):
+                continue
+            # soft centroid on the component's box + the 4 px its ring reaches (same result
+            # as on the whole window: nothing farther takes part)
+            ax0, ax1 = max(sx0 - 4, s * pitch), min(sx0 + sw + 4, s * pitch + x1 - x0)
+            ay0, ay1 = max(sy0 - 4, 0), min(sy0 + sh + 4, y1 - y0)
+            boxes.append((ay0, ay1, ax0, ax1, j + 1))
+            wins_of.append(wins[s][2:])
+            clipped = clipped or ax1 - ax0 != sw + 8 or ay1 - ay0 != sh + 8
+            found.append((i, float(cx[j]), float(cy[j]), float(areas[j]), x0 - s * pitch + ax0, y0 + ay0))
+        whole = gap >= 4 and all(
+            b[0] == 0 and b[1] == f[5] - f[4] and b[3] - b[2] == f[3] - f[2] for b, f in zip(boxes, wins_of)
+        )
+        soft_all = soft_centroids(hsv, labels, boxes, clipped, (pitch, n) if whole else None)
+        for (i, cx_, cy_, a, ox, oy), soft in zip(found, soft_all):
+            out[i] = (cx_, cy_, a) if soft is None else (soft[0] + ox, soft[1] + oy, a)
+        return out
+
+    def _strip_bounds(self, side: int, pitch: int, colours: Tuple[int, ...]) -> Tuple[np.ndarray, np.ndarray]:
+        """inRange bounds for a strip of windows of these colours, ``pitch`` apart (cached)."""
+        key = (side, pitch, colours)
+        b = self._bounds.get(key)
+        if b is None:
+            if len(self._bounds) > 64:
+                self._bounds.clear()
+            lo = np.stack([self.lo[c] for c in colours])[:, None, :]
+            hi = np.stack([self.hi[c] for c in colours])[:, None, :]
+            shape = (side, len(colours) * pitch, 3)
+            b = (
+                np.ascontiguousarray(np.broadcast_to(np.repeat(lo, pitch, axis=0).reshape(1, -1, 3), shape)),
+                np.ascontiguousarray(np.broadcast_to(np.repeat(hi, pitch, axis=0).reshape(1, -1, 3), shape)),
+            )
+            self._bounds[key] = b
+        return b
 
     def rim(
         self, rgb: np.ndarray, colour: int, x: float, y: float, radius: float, min_span_deg: float
@@ -309,8 +408,24 @@ class Segmenter:
         return None if r is None else (r[0] + x0, r[1] + y0)
 
 
-def soft_centroid(hsv: np.ndarray, comp: np.ndarray) -> Optional[Tuple[float, float]]:
-    """Sub-pixel centre of a marker from its anti-aliased edge (window coordinates).
+def channel_medians(img: np.ndarray) -> np.ndarray:
+    """Per-channel median of a uint8 image, ``np.median`` exactly (from histograms)."""
+    v = np.ascontiguousarray(img).reshape(-1, 3)
+    cum = np.cumsum([np.bincount(v[:, c], minlength=256) for c in range(3)], axis=1)
+    n = v.shape[0]
+    lo = np.count_nonzero(cum <= (n - 1) // 2, axis=1)
+    hi = np.count_nonzero(cum <= n // 2, axis=1)
+    return 0.5 * (lo + hi)
+
+
+def soft_centroids(
+    hsv: np.ndarray,
+    labels: np.ndarray,
+    boxes: Sequence[Tuple[int, int, int, int, int]],
+    clipped: bool = True,
+    laid_out: Optional[Tuple[int, int]] = None,
+) -> List[Optional[Tuple[float, float]]]:
+    """Sub-pixel centres of markers from their anti-aliased edge.
 
     A binary mask cuts the blurred edge at the HSV thresholds' level, which depends on the
     brightness of what lies beside it (floor texture, a light link, an occluder), so its
@@ -319,25 +434,98 @@ def soft_centroid(hsv: np.ndarray, comp: np.ndarray) -> Optional[Tuple[float, fl
     same to every channel), so ``w = (chroma - c_bg) / (c_marker - c_bg)`` clipped to [0, 1] is
     the fraction of each pixel the disc covers; the centre is the w-weighted mean over the
     component grown by 2 px. c_marker: mean chroma of the component's interior; c_bg: median
-    chroma of the ring around it. None if either cannot be had (tiny blobs: the plain
-    centroid)."""
-    mask = comp.astype(np.uint8)
+    chroma of the ring 2-4 px around it. None where either cannot be had (tiny blobs: the
+    plain centroid).
+
+    ``boxes``: (y0, y1, x0, x1, label) per marker: component ``label`` of ``labels`` and the
+    box of ``hsv`` it is judged in (nothing beyond the box takes part; its edge counts as
+    the image's edge; ``clipped=False`` promises every component lies >= 4 px inside its box,
+    which saves the masking). Returns centres in box coordinates. All boxes are copied side
+    by side into one strip, 4 px apart (a ring never reaches the next box), so each
+    morphological step and sum runs once for all markers instead of once per marker; with
+    ``laid_out=(pitch, n_labels)`` the boxes are whole windows of ``hsv`` already laid out
+    ``pitch`` (>= box width + 4) apart, as ``Segmenter.refine_many`` builds them, and are
+    used in place.
+    """
+    k = len(boxes)
+    if k == 0:
+        return []
+    if laid_out is not None:  # the boxes are whole windows of a strip already 'pitch' apart
+        pitch, n_labels = laid_out
+        bh, k = hsv.shape[0], hsv.shape[1] // pitch
+        slot = [b[2] // pitch for b in boxes]
+        sel = np.zeros(n_labels, np.uint8)
+        sel[[b[4] for b in boxes]] = 1
+        mask = sel[labels]
+        px = hsv
+        sizes = [(0, 0)] * k
+        for s, (y0, y1, x0, x1, _) in zip(slot, boxes):
+            sizes[s] = (y1 - y0, x1 - x0)
+    else:  # copy each box into a strip of its own
+        slot = list(range(k))
+        bh = max(b[1] - b[0] for b in boxes)
+        pitch = max(b[3] - b[2] for b in boxes) + 4
+        mask = np.zeros((bh, k * pitch), np.uint8)
+        px = np.zeros((bh, k * pitch, 3), np.uint8)
+        for s, (y0, y1, x0, x1, lab) in enumerate(boxes):
+            o = s * pitch
+            mask[: y1 - y0, o : o + x1 - x0] = labels[y0:y1, x0:x1] == lab
+            px[: y1 - y0, o : o + x1 - x0] = hsv[y0:y1, x0:x1]
+        sizes = [(b[1] - b[0], b[3] - b[2]) for b in boxes]
     grown = cv2.dilate(mask, _DISC5)
     ring = cv2.dilate(grown, _DISC5) > grown
-    inner = cv2.erode(mask, _DISC3) > 0
-    chroma = cv2.multiply(hsv[..., 1], hsv[..., 2], dtype=cv2.CV_32F, scale=1.0 / 255.0)
-    ci, cr = chroma[inner], chroma[ring]
-    if ci.size < 4 or cr.size < 8:
-        return None
-    c_m = float(ci.mean())
-    c_bg = float(np.partition(cr, cr.size // 2)[cr.size // 2])
-    if c_m - c_bg < 20.0:
-        return None
-    w = cv2.multiply(np.clip((chroma - c_bg) * (1.0 / (c_m - c_bg)), 0.0, 1.0), grown, dtype=cv2.CV_32F)
-    mo = cv2.moments(w)
-    if mo["m00"] <= 0:
-        return None
-    return mo["m10"] / mo["m00"], mo["m01"] / mo["m00"]
+    if clipped:  # a box cut by the window's edge: what lies beyond it takes no part
+        valid, outside = _box_masks(bh, pitch, tuple(sizes))
+        grown = cv2.bitwise_and(grown, valid)
+        ring &= valid.view(bool)
+        # outside a box counts as foreground, as the image border does for the erosion
+        inner = cv2.bitwise_and(cv2.erode(cv2.bitwise_or(mask, outside), _DISC3), valid).view(bool)
+    else:  # every component lies >= 4 px inside its box: nothing reaches beyond it
+        inner = cv2.erode(mask, _DISC3).view(bool)
+    chroma = cv2.multiply(px[..., 1], px[..., 2], dtype=cv2.CV_32F, scale=1.0 / 255.0)
+
+    def per_box(a):  # sums over each box
+        return a.sum(axis=0, dtype=np.float64).reshape(k, pitch).sum(axis=1)
+
+    n_in = per_box(inner)
+    c_m = per_box(chroma * inner) / np.maximum(n_in, 1.0)
+    # median of each ring: one sort of (box number x 1000 + chroma), exact in float64
+    base = np.repeat(np.arange(k) * 1000.0, pitch)
+    keys = np.sort((chroma + base)[ring])
+    n_ring = per_box(ring).astype(np.intp)
+    mid = np.cumsum(n_ring) - n_ring + n_ring // 2
+    c_bg = keys[np.minimum(mid, max(keys.size - 1, 0))] - np.arange(k) * 1000.0 if keys.size else np.zeros(k)
+    use = (n_in >= 4) & (n_ring >= 8) & (c_m - c_bg >= 20.0)
+    out: List[Optional[Tuple[float, float]]] = [None] * len(boxes)
+    if not np.any(use):
+        return out
+    c3 = chroma.reshape(bh, k, pitch)
+    inv = np.where(use, 1.0 / np.where(use, c_m - c_bg, 1.0), 0.0).astype(np.float32)
+    wt = c3 - c_bg.astype(np.float32)[None, :, None]
+    wt *= inv[None, :, None]
+    np.maximum(wt, 0.0, out=wt)
+    np.minimum(wt, 1.0, out=wt)
+    wt *= grown.reshape(bh, k, pitch)
+    cols = np.sum(wt, axis=0, dtype=np.float64)  # (k, pitch)
+    m00 = cols.sum(axis=1)
+    m10 = cols @ np.arange(pitch, dtype=np.float64)
+    m01 = np.arange(bh, dtype=np.float64) @ wt.reshape(bh * k, pitch).sum(axis=1, dtype=np.float64).reshape(
+        bh, k
+    )
+    good = (use & (m00 > 0)).tolist()
+    for i, s in enumerate(slot):
+        if good[s]:
+            out[i] = float(m10[s] / m00[s]), float(m01[s] / m00[s])
+    return out
+
+
+@lru_cache(maxsize=64)
+def _box_masks(bh: int, pitch: int, sizes: Tuple[Tuple[int, int], ...]) -> Tuple[np.ndarray, np.ndarray]:
+    """(inside, outside) 0/1 masks of a strip of boxes of these (height, width), ``pitch`` apart."""
+    valid = np.zeros((bh, len(sizes) * pitch), np.uint8)
+    for s, (h, w) in enumerate(sizes):
+        valid[:h, s * pitch : s * pitch + w] = 1
+    return valid, 1 - valid
 
 
 _DISC3 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))

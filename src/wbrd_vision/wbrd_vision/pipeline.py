@@ -113,6 +113,8 @@ class MarkerPipeline:
         pal = cfg.palette
         self.seq = np.array([pal.index(c) for c in cfg.colours])
         self.tracking = bool(cfg.tracking["enabled"]) if tracking is None else tracking
+        self._l_mean = float(np.mean(cfg.link_lengths))
+        self._l_min = float(np.min(cfg.link_lengths))
         self.reset()
 
     def reset(self) -> None:
@@ -270,11 +272,12 @@ class MarkerPipeline:
         blobs: List[Blob] = []
         index = np.full(N_MARKERS, -1)
         max_age = int(self.cfg.tracking["reacquire_every"])
-        for p in range(N_MARKERS):
-            if self.age[p] > max_age or not np.isfinite(self.last_img[p, 0]):
-                continue
-            x, y = self.last_img[p] + self.vel[p] * (self.age[p] + 1)  # constant-velocity prediction
-            r = self.seg.refine(rgb, int(self.seq[p]), x, y, half, area_range)
+        want = np.flatnonzero((self.age <= max_age) & np.isfinite(self.last_img[:, 0]))
+        guess = self.last_img[want] + self.vel[want] * (self.age[want, None] + 1)  # constant velocity
+        found = self.seg.refine_many(
+            rgb, [(int(self.seq[p]), x, y) for p, (x, y) in zip(want, guess.tolist())], half, area_range
+        )
+        for p, r in zip(want.tolist(), found):
             if r is not None:
                 blobs.append(Blob(int(self.seq[p]), r[0], r[1], r[2]))
                 index[p] = len(blobs) - 1
@@ -368,7 +371,7 @@ class MarkerPipeline:
             n_links = max(res.size, 1)
             near = pts_img[np.flatnonzero(seen)[0]] if np.any(seen) else np.zeros(2)
             px = calib_mod.work_units_per_px(cfg.calibration, near)
-            lbar = fit.scale * float(np.mean(cfg.link_lengths))
+            lbar = fit.scale * self._l_mean
             rms = float(np.sqrt(np.sum(res**2) / max(res.size - 1, 1))) if res.size >= 2 else 0.0
             cs = max(rms * lbar / np.sqrt(2.0), cfg.chain["centroid_sigma_px"] * px)
             rel = max(rms, np.sqrt(2.0) * cs / lbar) / np.sqrt(n_links)
@@ -406,13 +409,14 @@ class MarkerPipeline:
             raw = joint_angles(work, side)
             angles = raw - cfg.calibration.zero_offsets
             # the filter: seen joints with the centroid noise, rebuilt ones with their spread
-            sig_seen = 2.0 * cs / (fit.scale * float(np.min(cfg.link_lengths)))
-            for j in np.flatnonzero(np.isfinite(raw) & ~prior_used):
-                touched = rebuilt[j : j + 3]  # markers j, j+1, j+2 make joint j
-                sig = rebuilt_sigma[j] if rebuilt[j + 1] else sig_seen
-                if touched.any() and not rebuilt[j + 1]:
-                    sig = 3.0 * float(np.nanmax(rebuilt_sigma))  # beside a rebuilt marker
-                self.joints.update(int(j), float(raw[j]), max(sig, 1e-4) ** 2)
+            sig_seen = 2.0 * cs / (fit.scale * self._l_min)
+            js = np.flatnonzero(np.isfinite(raw) & ~prior_used)
+            mid = rebuilt[js + 1]  # markers j, j+1, j+2 make joint j
+            sig = np.where(mid, rebuilt_sigma[js], sig_seen)
+            beside = (rebuilt[js] | rebuilt[js + 2]) & ~mid
+            if beside.any():
+                sig[beside] = 3.0 * float(np.nanmax(rebuilt_sigma))  # beside a rebuilt marker
+            self.joints.update_many(js, raw[js], np.maximum(sig, 1e-4) ** 2)
         # ---- state for the next frame
         have = np.isfinite(work[:, 0])
         upd = have & np.isfinite(pts_img[:, 0])
