@@ -7,7 +7,7 @@ full_640_ms_median, full_640_ms_p99, track_640_ms_median, full_1280_ms_median,
 track_1280_ms_median, literal_640_ms_median (+ counts). Targets: <= 2 ms median full frame
 and <= 1.2 ms tracking at 640x480.
 
-    /work/main/.venv/bin/python benchmarks/vision_latency.py [--frames 300]
+    .venv/bin/python benchmarks/vision_latency.py [--frames 300]
 """
 
 from __future__ import annotations

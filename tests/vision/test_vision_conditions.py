@@ -181,7 +181,7 @@ def test_one_interior_marker_hidden_is_reconstructed(cfg):
     """After a few clean frames one interior marker is hidden for the rest of a smooth motion:
     no valid joint is ever > 5 deg off (a wrong branch after an unseen zero crossing was up to
     108 deg before), reconstructions are flagged (Measurement.rebuilt); the share of frames
-    with all five joints within 1 deg is asserted at its measured level (goal 95 %: 89.8 %;
+    with all five joints within 1 deg is asserted at its measured level (goal 95 %: 89.7 %;
     34 % before the joint filter, which replaced "keep the sign of the last known angle and
     give up once it passed zero unseen")."""
     rng = np.random.default_rng(77)

@@ -13,7 +13,10 @@ DetectCentroids). Differences, and why:
   instead of the order in which components happen to be labelled.
 * Speed: detection runs once per frame on an image downscaled by an integer factor chosen so
   markers stay >= ``detect_min_diameter_px``; each blob's centroid is then refined at full
-  resolution in a small window (the same routine the tracker uses).
+  resolution in a small window (the same routine the tracker uses). At these sizes
+  OpenCV's and numpy's cost per call outweighs the cost per pixel, so the windows of all
+  markers are processed side by side in one strip (``Segmenter.refine_many``,
+  ``soft_centroids``): same results as one window at a time, a fraction of the calls.
 
 Colour robustness (issue 13). A warm white balance on a warm-grey floor makes the floor
 itself "orange" (saturation above ``s_min`` in the orange hue window): markers then merge
@@ -96,6 +99,7 @@ class Segmenter:
         self.gains = self.cal_gains.copy()
         self._wb_lut: Optional[np.ndarray] = None
         self._set_lut()
+        self._small: Optional[Tuple[np.ndarray, np.ndarray]] = None  # (frame, detection image)
         self._bounds: dict = {}  # strip inRange bounds by (window side, pitch, colours)
 
     # ------------------------------------------------------------------ white balance
@@ -139,6 +143,18 @@ class Segmenter:
         d = self.expected_diameter(width)
         return max(1, int(d // float(self.cfg.blobs["detect_min_diameter_px"])))
 
+    def downscale(self, rgb: np.ndarray) -> np.ndarray:
+        """The detection image (``factor`` x smaller, area average), kept for ``detect`` of the
+        same frame: made before ``update_white_balance`` it leaves the frame in the cache
+        for the white-balance samples."""
+        if self._small is not None and self._small[0] is rgb:
+            return self._small[1]
+        h, w = rgb.shape[:2]
+        f = self.factor(w)
+        small = rgb if f == 1 else cv2.resize(rgb, (w // f, h // f), interpolation=cv2.INTER_AREA)
+        self._small = (rgb, small)
+        return small
+
     # ------------------------------------------------------------------ masks
     def masks(self, rgb: np.ndarray) -> List[np.ndarray]:
         """One binary mask per palette colour, after white balance (used by tools and tests)."""
@@ -177,20 +193,20 @@ class Segmenter:
         """
         h, w = rgb.shape[:2]
         f = self.factor(w)
-        small = rgb if f == 1 else cv2.resize(rgb, (w // f, h // f), interpolation=cv2.INTER_AREA)
+        small = self.downscale(rgb)
+        self._small = None
         sx, sy = w / small.shape[1], h / small.shape[0]
         b = self.cfg.blobs
         ids = self.label_colours(small)
-        fg = cv2.compare(ids, 0, cv2.CMP_GT)
         # clean-up and components only inside the box of the marker-coloured pixels plus
         # the clean-up's reach: the same components as over the whole image (opening and
         # closing never leave that box), in a fraction of the time
-        bx, by, bw0, bh0 = cv2.boundingRect(fg)
+        bx, by, bw0, bh0 = cv2.boundingRect(ids)  # of the non-zero pixels
         pad = 2 * int(b["morph_kernel"]) + 1
         ox, oy = max(bx - pad, 0), max(by - pad, 0)
-        ex, ey = min(bx + bw0 + pad, fg.shape[1]), min(by + bh0 + pad, fg.shape[0])
-        ids = ids[oy:ey, ox:ex]
-        union = self._clean(np.ascontiguousarray(fg[oy:ey, ox:ex]))
+        ex, ey = min(bx + bw0 + pad, ids.shape[1]), min(by + bh0 + pad, ids.shape[0])
+        ids = np.ascontiguousarray(ids[oy:ey, ox:ex])
+        union = self._clean(cv2.compare(ids, 0, cv2.CMP_GT))
         d_small = self.expected_diameter(w) / sx
         exp_area = np.pi * d_small**2 / 4.0
         a_min, a_max = b["area_min_factor"] * exp_area, b["area_max_factor"] * exp_area
@@ -302,9 +318,10 @@ class Segmenter:
         hsv = cv2.cvtColor(self.balance(strip), cv2.COLOR_RGB2HSV)
         lo, hi = self._strip_bounds(side, pitch, tuple(wv[1] for wv in wins))
         m = cv2.inRange(hsv, lo, hi)
-        for s, (_, _, _, _, x0, x1, y0, y1) in enumerate(wins):  # outside the (clipped) window
-            m[:, s * pitch + x1 - x0 : (s + 1) * pitch] = 0
-            m[y1 - y0 :, s * pitch : (s + 1) * pitch] = 0
+        for s, (_, _, _, _, x0, x1, y0, y1) in enumerate(wins):
+            if x1 - x0 < side or y1 - y0 < side:  # outside a window clipped by the image
+                m[:, s * pitch + x1 - x0 : s * pitch + side] = 0
+                m[y1 - y0 :, s * pitch : s * pitch + side] = 0
         n, labels, stats, cents = _components(m)
         if n <= 1:
             return out
@@ -367,9 +384,12 @@ class Segmenter:
             lo = np.stack([self.lo[c] for c in colours])[:, None, :]
             hi = np.stack([self.hi[c] for c in colours])[:, None, :]
             shape = (side, len(colours) * pitch, 3)
+            lo = np.repeat(lo, pitch, axis=1)  # (windows, pitch, 3)
+            hi = np.repeat(hi, pitch, axis=1)
+            lo[:, side:], hi[:, side:] = 255, 0  # the empty columns between windows: never in range
             b = (
-                np.ascontiguousarray(np.broadcast_to(np.repeat(lo, pitch, axis=0).reshape(1, -1, 3), shape)),
-                np.ascontiguousarray(np.broadcast_to(np.repeat(hi, pitch, axis=0).reshape(1, -1, 3), shape)),
+                np.ascontiguousarray(np.broadcast_to(lo.reshape(1, -1, 3), shape)),
+                np.ascontiguousarray(np.broadcast_to(hi.reshape(1, -1, 3), shape)),
             )
             self._bounds[key] = b
         return b
@@ -454,9 +474,9 @@ def soft_centroids(
         pitch, n_labels = laid_out
         bh, k = hsv.shape[0], hsv.shape[1] // pitch
         slot = [b[2] // pitch for b in boxes]
-        sel = np.zeros(n_labels, np.uint8)
+        sel = np.zeros(max(n_labels, 256), np.uint8)
         sel[[b[4] for b in boxes]] = 1
-        mask = sel[labels]
+        mask = cv2.LUT(labels.astype(np.uint8), sel[:256]) if n_labels <= 256 else sel[labels]
         px = hsv
         sizes = [(0, 0)] * k
         for s, (y0, y1, x0, x1, _) in zip(slot, boxes):

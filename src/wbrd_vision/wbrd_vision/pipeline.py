@@ -113,15 +113,17 @@ class MarkerPipeline:
         pal = cfg.palette
         self.seq = np.array([pal.index(c) for c in cfg.colours])
         self.tracking = bool(cfg.tracking["enabled"]) if tracking is None else tracking
+        self._per_colour = np.bincount(self.seq, minlength=len(pal)).tolist()  # markers per colour
         self._l_mean = float(np.mean(cfg.link_lengths))
         self._l_min = float(np.min(cfg.link_lengths))
+        self.joints = JointFilter(cfg)  # joint angles over frames (rebuild prior)
         self.reset()
 
     def reset(self) -> None:
         self.last_img = np.full((N_MARKERS, 2), np.nan)
         self.vel = np.zeros((N_MARKERS, 2))  # px/frame, for the tracking windows
         self.age = np.full(N_MARKERS, 10**6)
-        self.joints = JointFilter(self.cfg)  # joint angles over frames (rebuild prior)
+        self.joints.reset()
         self.ref_area: Optional[float] = None
         self.scale: Optional[float] = None
         self.side: Optional[int] = None
@@ -167,6 +169,8 @@ class MarkerPipeline:
 
     def _process(self, rgb: np.ndarray) -> Measurement:
         self.frames += 1
+        if not (self.tracking and self._track_ok):
+            self.seg.downscale(rgb)  # a full search follows (see Segmenter.downscale)
         self.seg.update_white_balance(rgb)
         m = None
         if self.tracking and self._track_ok:
@@ -243,7 +247,7 @@ class MarkerPipeline:
             group = [b for b in cands if b.colour == c]
             if ref:
                 group.sort(key=lambda b: abs(np.log(b.area / ref)))
-            limit = int(np.sum(self.seq == c)) + extra
+            limit = self._per_colour[c] + extra
             for b in group[limit:]:
                 b.reason = "surplus"
             kept.extend(group[:limit])
@@ -369,8 +373,10 @@ class MarkerPipeline:
             # e_i ~ sqrt(2) sigma_c / (s L) along the link; floors from config
             res = fit.residuals[np.isfinite(fit.residuals)]
             n_links = max(res.size, 1)
-            near = pts_img[np.flatnonzero(seen)[0]] if np.any(seen) else np.zeros(2)
-            px = calib_mod.work_units_per_px(cfg.calibration, near)
+            px = 1.0
+            if cfg.calibration.homography is not None:
+                near = pts_img[np.flatnonzero(seen)[0]] if np.any(seen) else np.zeros(2)
+                px = calib_mod.work_units_per_px(cfg.calibration, near)
             lbar = fit.scale * self._l_mean
             rms = float(np.sqrt(np.sum(res**2) / max(res.size - 1, 1))) if res.size >= 2 else 0.0
             cs = max(rms * lbar / np.sqrt(2.0), cfg.chain["centroid_sigma_px"] * px)
