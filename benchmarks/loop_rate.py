@@ -116,6 +116,36 @@ def _clock_ratio(bag_dir: Path) -> float:
     return (sims[-1] - sims[a]) / max(walls[-1] - walls[a], 1e-9)
 
 
+def _missed_while_controlled(bag_dir: Path) -> tuple:
+    """(missed, ticks): measurements (camera frames) after the first answer the twin applied
+    (start-up excluded, as in-process) up to the last answer the controller gave, that the
+    twin did not apply (its board/state.applied_stamp): the answer came later than the
+    twin's deadline. The ticks after the controller's exit (the gait done, the twin still
+    ticking until the graph stops) are not control ticks."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import Image
+
+    from wbrd_bag.bag_reader import read_messages
+    from wbrd_interfaces.msg import Actuation, BoardState
+
+    def ns(st):
+        return st.sec * 10**9 + st.nanosec
+
+    frames, acts, applied = set(), set(), set()
+    for m in read_messages(bag_dir):
+        if m.topic == "/wbrd/camera/image_raw":
+            frames.add(ns(deserialize_message(m.data, Image).header.stamp))
+        elif m.topic == "/wbrd/actuation":
+            acts.add(ns(deserialize_message(m.data, Actuation).header.stamp))
+        elif m.topic == "/wbrd/board/state":
+            applied.add(ns(deserialize_message(m.data, BoardState).applied_stamp))
+    applied.discard(0)
+    if not acts or not applied:
+        return 0, 0
+    ticks = sorted(t for t in frames if min(applied) < t <= max(acts))
+    return sum(1 for t in ticks if t not in applied), len(ticks)
+
+
 def _clock_sec(cdr: bytes) -> float:
     # rosgraph_msgs/Clock CDR: 4-byte encapsulation header, int32 sec, uint32 nanosec
     sec = int.from_bytes(cdr[4:8], "little", signed=True)
@@ -156,16 +186,18 @@ def graph(rate: float, timeout: float, deadline: bool) -> dict:
         )
         wall = time.monotonic() - t0
         out = proc.stdout + proc.stderr
-        missed = [int(x) for x in re.findall(r"\((\d+) missed so far\)", out)]
+        logged = [int(x) for x in re.findall(r"\((\d+) missed so far\)", out)]
         bag = sorted(bags.glob("*")) if bags.exists() else []
         ratio = _clock_ratio(bag[-1]) if bag else float("nan")
-        n_missed = max(missed) if missed else 0
-        ok = proc.returncode == 0 and n_missed == 0 and ratio >= 0.95
+        n_missed, ticks = _missed_while_controlled(bag[-1]) if bag else (0, 0)
+        ok = proc.returncode == 0 and ticks > 0 and n_missed == 0 and ratio >= 0.95
         return {
             "rate_hz": rate,
             "ok": bool(ok),
             "rc": proc.returncode,
             "missed": n_missed,
+            "ticks": ticks,
+            "missed_in_twin_log": max(logged) if logged else 0,  # incl. start-up and after the gait
             "sim_per_wall": round(ratio, 3) if np.isfinite(ratio) else None,
             "wall_s": round(wall, 1),
         }

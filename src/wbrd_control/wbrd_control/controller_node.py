@@ -272,6 +272,8 @@ def _run(node: ControllerNode, executor) -> int:
     # next heartbeat (up to 3 s); then a short spin for the rest
     from rclpy.duration import Duration
 
+    for sub in list(node.subscriptions):  # no more answers: the gait is over
+        node.destroy_subscription(sub)
     for name in ("actuation", "mode"):
         pub = node.pubs.get(name)
         if pub is not None and not pub.wait_for_all_acked(Duration(seconds=4.0)):
