@@ -267,22 +267,20 @@ def _run(node: ControllerNode, executor) -> int:
         executor.spin_once(timeout_sec=0.1)
     if node.exit_code is None:
         return 0
-    # let the last messages (mode, actuation) go out: every reliable reader (the bridge, the
-    # recorder) must have acknowledged them, a lost sample being re-sent only at the writer's
-    # next heartbeat (up to 3 s); then a short spin for the rest
+    # let the last messages (mode, actuation) go out: answer what is queued, then wait until
+    # every reliable reader (the bridge, the recorder) has acknowledged them (a lost sample is
+    # re-sent only at the writer's next heartbeat, up to 3 s); nothing is answered meanwhile
+    end = time.monotonic() + 0.3
+    while rclpy.ok() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
     from rclpy.duration import Duration
 
-    for sub in list(node.subscriptions):  # no more answers: the gait is over
-        node.destroy_subscription(sub)
     for name in ("actuation", "mode"):
         pub = node.pubs.get(name)
         if pub is not None and not pub.wait_for_all_acked(Duration(seconds=4.0)):
             node.get_logger().warning(
                 f"exiting with the last {name} message not acknowledged by every reader"
             )
-    end = time.monotonic() + 0.3
-    while rclpy.ok() and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
     return node.exit_code
 
 
