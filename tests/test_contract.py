@@ -49,7 +49,9 @@ def test_rclpy_qos_matches_contract():
 
     from wbrd_common import ros as wros
 
-    q = wros.qos("mode")
+    q = wros.qos("mode")  # the writer keeps the changes for a recorder that matches late ...
+    assert q.durability == DurabilityPolicy.TRANSIENT_LOCAL and q.depth == 100
+    q = wros.reader_qos("mode")  # ... a subscriber gets the current state only
     assert q.durability == DurabilityPolicy.TRANSIENT_LOCAL and q.depth == 1
     assert wros.qos("joint_states").reliability == ReliabilityPolicy.RELIABLE
     assert wros.msg_type("actuation").__name__ == "Actuation"

@@ -52,10 +52,13 @@ class QoSSpec:
     durability: str = "volatile"  # volatile | transient_local
     depth: int = 10
     reader_durability: Optional[str] = None
+    reader_depth: Optional[int] = None  # the subscribers' history depth (None: ``depth``)
 
     def reader(self) -> QoSSpec:
         """The subscribers' profile."""
-        return QoSSpec(self.reliability, self.reader_durability or self.durability, self.depth)
+        return QoSSpec(
+            self.reliability, self.reader_durability or self.durability, self.reader_depth or self.depth
+        )
 
 
 # lock-step needs every sample: reliable; history for the recorder: transient-local writers.
@@ -65,7 +68,9 @@ class QoSSpec:
 # reader on its measurement topic before the first tick.)
 SENSOR = QoSSpec("reliable", "transient_local", 200, reader_durability="volatile")
 IMAGE = QoSSpec("reliable", "transient_local", 2, reader_durability="volatile")
-LATCHED = QoSSpec("reliable", "transient_local", 1)
+# State topics: a late subscriber gets the current value (its reader keeps 1), while the
+# writer keeps the last 100 changes for a recorder that matches late (it asks for all of them)
+LATCHED = QoSSpec("reliable", "transient_local", 100, reader_depth=1)
 CLOCK = QoSSpec("reliable", "volatile", 1)
 
 
