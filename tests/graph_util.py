@@ -43,6 +43,22 @@ def ros_env(domain: int, extra: Optional[Dict[str, str]] = None) -> Dict[str, st
     return env
 
 
+def run_walk(
+    script: str, *args: str, out: Path, timeout: float = 900, extra_env: Optional[Dict[str, str]] = None
+) -> subprocess.CompletedProcess:
+    """``script`` (a path under the repo: ros2_ws/wbrd_graph.sh, scripts/walk_twin.sh) run as
+    a user runs it, its logs in ``out/logs``; the script picks its own ROS domain."""
+    env = ros_env(0, extra_env)
+    env.pop("ROS_DOMAIN_ID")
+    return subprocess.run(
+        ["bash", str(ROOT / script), *args, "--log-dir", str(out / "logs")],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+    )
+
+
 def executable(pkg: str, exe: str) -> Path:
     """The installed executable, where `ros2 run pkg exe` would find it."""
     path = graph_plan.executable_path(pkg, exe, VENV)

@@ -4,7 +4,6 @@ stands behind a pty as the robot and its board; only serial bytes cross to the p
 
 import json
 import re
-import subprocess
 from collections import Counter
 
 import pytest
@@ -12,7 +11,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from graph_util import ROOT, ros_env
+from graph_util import run_walk
 from wbrd_bag.bag_reader import read_messages
 from wbrd_interfaces.msg import Actuation, BoardState
 
@@ -33,22 +32,8 @@ def _topics(bag):
 @pytest.fixture(scope="module")
 def hil_walk(tmp_path_factory):
     out = tmp_path_factory.mktemp("hil")
-    env = ros_env(0, {"WBRD_BAGS": str(out / "bags")})
-    env.pop("ROS_DOMAIN_ID")
-    r = subprocess.run(
-        [
-            "bash",
-            str(ROOT / "scripts" / "walk_twin.sh"),
-            "hil",
-            "--cycles",
-            "3",
-            "--log-dir",
-            str(out / "logs"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=900,
-        env=env,
+    r = run_walk(
+        "scripts/walk_twin.sh", "hil", "--cycles", "3", out=out, extra_env={"WBRD_BAGS": str(out / "bags")}
     )
     bags = sorted((out / "bags").iterdir()) if (out / "bags").exists() else []
     return r, bags, out
@@ -95,25 +80,16 @@ def test_hil_bag_holds_one_actuation_and_one_applied_frame_per_measurement(hil_w
 def test_hil_seal_loss_ends_in_a_safe_stop(tmp_path):
     """Weak cups (config/scenarios/seal_loss.yaml): the held cup peels; the board's vacuum
     sensing reports it; the controller stops within two control periods, pumps holding."""
-    env = ros_env(0)
-    env.pop("ROS_DOMAIN_ID")
-    r = subprocess.run(
-        [
-            "bash",
-            str(ROOT / "ros2_ws" / "wbrd_graph.sh"),
-            "hil",
-            "--start",
-            "--scenario",
-            "seal_loss",
-            "--bag-dir",
-            str(tmp_path / "bags"),
-            "--log-dir",
-            str(tmp_path / "logs"),
-        ],
-        capture_output=True,
-        text=True,
+    r = run_walk(
+        "ros2_ws/wbrd_graph.sh",
+        "hil",
+        "--start",
+        "--scenario",
+        "seal_loss",
+        "--bag-dir",
+        str(tmp_path / "bags"),
+        out=tmp_path,
         timeout=600,
-        env=env,
     )
     log = (tmp_path / "logs" / "wbrd_controller.log").read_text()
     assert r.returncode != 0 and "exiting with code 3" in log, r.stderr[-3000:]

@@ -2,7 +2,6 @@
 camera images -> vision node -> controller -> actuation -> twin), every node its
 own process, every topic recorded to MCAP; then the recording is checked."""
 
-import subprocess
 from collections import Counter
 
 import numpy as np
@@ -11,7 +10,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from graph_util import ROOT, ros_env
+from graph_util import run_walk
 from wbrd_bag.bag_reader import read_messages
 from wbrd_common.config import load_robot
 from wbrd_interfaces.msg import Actuation, BoardState
@@ -30,24 +29,8 @@ def _stamp(m):
 @pytest.fixture(scope="module")
 def walk(tmp_path_factory):
     out = tmp_path_factory.mktemp("walk")
-    env = ros_env(0)
-    env.pop("ROS_DOMAIN_ID")  # the script picks its own
-    r = subprocess.run(
-        [
-            "bash",
-            str(ROOT / "ros2_ws" / "wbrd_graph.sh"),
-            "sim",
-            "--cycles",
-            str(CYCLES),
-            "--bag-dir",
-            str(out / "bags"),
-            "--log-dir",
-            str(out / "logs"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=900,
-        env=env,
+    r = run_walk(
+        "ros2_ws/wbrd_graph.sh", "sim", "--cycles", str(CYCLES), "--bag-dir", str(out / "bags"), out=out
     )
     bags = sorted((out / "bags").iterdir()) if (out / "bags").exists() else []
     return r, bags, out

@@ -8,12 +8,10 @@ same joints), duties within 1 count (rounding of a value at .5 is the only expec
 difference), the same number of ticks up to the end of the gait. Measured: identical
 (0 rad, 0 counts) on the disturbances scenario (latency, image noise, torque pulses)."""
 
-import subprocess
-
 import numpy as np
 import pytest
 
-from graph_util import ROOT, ros_env
+from graph_util import run_walk
 from wbrd_bag.report import load_run
 from wbrd_sim.inprocess import run
 
@@ -23,30 +21,20 @@ SCENARIO = "disturbances"  # latency 10 ms, image noise, random + scheduled torq
 @pytest.fixture(scope="module")
 def both(tmp_path_factory):
     out = tmp_path_factory.mktemp("agree")
-    env = ros_env(0)
-    env.pop("ROS_DOMAIN_ID")
-    r = subprocess.run(
-        [
-            "bash",
-            str(ROOT / "ros2_ws" / "wbrd_graph.sh"),
-            "sim",
-            "--controller",
-            "hadrc",
-            "--cycles",
-            "1",
-            "--scenario",
-            SCENARIO,
-            "--measurement",
-            "image",
-            "--bag-dir",
-            str(out / "bags"),
-            "--log-dir",
-            str(out / "logs"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=900,
-        env=env,
+    r = run_walk(
+        "ros2_ws/wbrd_graph.sh",
+        "sim",
+        "--controller",
+        "hadrc",
+        "--cycles",
+        "1",
+        "--scenario",
+        SCENARIO,
+        "--measurement",
+        "image",
+        "--bag-dir",
+        str(out / "bags"),
+        out=out,
     )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     (bag,) = sorted((out / "bags").iterdir())
