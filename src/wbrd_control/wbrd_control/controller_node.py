@@ -261,26 +261,34 @@ class ControllerNode(Node):
         return self._reply(response, self.core.reset(), "reset: idle")
 
 
+EXIT_ACK_WAIT = 4.0  # s, longest wait for the readers' acknowledgements at exit
+
+
 def _run(node: ControllerNode, executor) -> int:
     """Spin until the node asks to exit (gait done / safe stop with exit_when_done)."""
     while rclpy.ok() and node.exit_code is None:
         executor.spin_once(timeout_sec=0.1)
     if node.exit_code is None:
         return 0
-    # let the last messages (mode, actuation) go out: answer what is queued, then wait until
-    # every reliable reader (the bridge, the recorder) has acknowledged them (a lost sample is
-    # re-sent only at the writer's next heartbeat, up to 3 s); nothing is answered meanwhile
-    end = time.monotonic() + 0.3
-    while rclpy.ok() and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
+    # let the last messages (mode, actuation) go out: keep answering (idle: every PWM off, pumps
+    # holding) until every reliable reader (the bridge, the recorder) has acknowledged what was
+    # published, so the last answer of a walk reached the bridge (a lost sample is re-sent only
+    # at the writer's next heartbeat); at least 0.3 s, at most EXIT_ACK_WAIT
     from rclpy.duration import Duration
 
-    for name in ("actuation", "mode"):
-        pub = node.pubs.get(name)
-        if pub is not None and not pub.wait_for_all_acked(Duration(seconds=4.0)):
+    now = Duration(seconds=0)
+    pubs = [node.pubs[n] for n in ("actuation", "mode") if n in node.pubs]
+    t0 = time.monotonic()
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.05)
+        waited = time.monotonic() - t0
+        if waited >= 0.3 and all(p.wait_for_all_acked(now) for p in pubs):
+            break
+        if waited >= EXIT_ACK_WAIT:
             node.get_logger().warning(
-                f"exiting with the last {name} message not acknowledged by every reader"
+                f"exiting with messages not acknowledged by every reader after {EXIT_ACK_WAIT:g} s"
             )
+            break
     return node.exit_code
 
 
