@@ -26,12 +26,13 @@
       # re-used while the dolly moves (a uniform floor longer than the view looks the same);
       # a static scene that does not allow that falls back to full renders.
       roi: true
-      roi_margin: 0.03           # m
+      roi_margin: 0.02           # m (the discs' 0.015 m radius + 5 mm)
     # ---------------------------------------------------------------- lock-step node
     seed: 0                      # seeds noise and random torque pulses (same seed = same run)
     scenario: ""                 # scenario file (path or name in config/scenarios/) loaded at start / by ~/load_scenario
     real_time_factor: 0.0        # 0 = lock-step as fast as possible, 1 = paced to the wall clock
     command_timeout: 1.0         # s wall clock to wait for the command stamped t_k (then: missed tick, duty 0)
+    start_timeout: 30.0          # s wall clock to wait for the first tick's command (wait_for_controller: DDS may still be matching the controller to the bridge/twin)
     resend_after: 0.25           # s wall clock without the actuation: send the same measurement again (a sample lost while DDS matches)
     latency: 0.0                 # s sim time between a command's arrival and its application (modelled)
     wait_for_controller: true    # do not start ticking until a `command` publisher is matched

@@ -18,5 +18,6 @@ else
 fi
 unset _ROS_WHEELS_BOOTSTRAP_COMPLETE
 export FASTDDS_BUILTIN_TRANSPORTS=UDPv4 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export FASTRTPS_DEFAULT_PROFILES_FILE="$ROOT/config/fastdds.xml"   # writer heartbeat 0.1 s
 export MPLBACKEND=Agg
 exec "$ROOT/.venv/bin/python" -m pytest "$@"

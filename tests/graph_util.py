@@ -36,6 +36,7 @@ def ros_env(domain: int, extra: Optional[Dict[str, str]] = None) -> Dict[str, st
         ROS_DOMAIN_ID=str(domain),
         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
         FASTDDS_BUILTIN_TRANSPORTS="UDPv4",
+        FASTRTPS_DEFAULT_PROFILES_FILE=str(CONFIG / "fastdds.xml"),
         PYTHONUNBUFFERED="1",
         WBRD_CONFIG_DIR=str(CONFIG),
     )
@@ -133,7 +134,7 @@ class RosHarness:
         from rclpy.executors import SingleThreadedExecutor
 
         for k, v in ros_env(domain).items():
-            if k.startswith(("ROS_", "FASTDDS_")):
+            if k.startswith(("ROS_", "FASTDDS_", "FASTRTPS_")):
                 os.environ[k] = v
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain)

@@ -235,14 +235,16 @@ def test_the_written_flip_makes_the_reversed_motor_follow_the_contract(domain, r
             "bridge + emulator",
         )
         q0 = q[-1][1]
-        for k in range(6):
+        # drive the lift (20 Hz, fresh stamps) until the angle has moved 3 deg either way or
+        # 10 s passed: the sign it moved in is the assertion, not how fast a loaded box is
+        k, end = 0, time.monotonic() + 10.0
+        while time.monotonic() < end and abs(math.degrees(q[-1][1] - q0)) < 3.0:
             cmd.publish(wros.actuation_msg(wros.sec_to_stamp(1.0 + 0.05 * k), [0, -40, 0, 0, 0], (0, 1)))
-            end = time.monotonic() + 0.05
-            while time.monotonic() < end:
+            k += 1
+            t_next = time.monotonic() + 0.05
+            while time.monotonic() < t_next:
                 ros.spin(0.01)
         wait_for(lambda: any(list(m.duty) == [0, -40, 0, 0, 0] for m in states), 10, ros.spin, "board/state")
-        for _ in range(10):
-            ros.spin(0.02)
     finally:
         bridge.stop()
         emu.stop()

@@ -42,7 +42,9 @@ def nodes(mode, opts):
 
 
 def _actions(context):
-    from launch.actions import EmitEvent, RegisterEventHandler
+    import os
+
+    from launch.actions import EmitEvent, RegisterEventHandler, SetEnvironmentVariable
     from launch.event_handlers import OnProcessExit
     from launch.events import Shutdown
     from launch_ros.actions import Node
@@ -53,7 +55,13 @@ def _actions(context):
         from wbrd_common.scenarios import resolve_scenario
 
         values["scenario"] = str(resolve_scenario(values["scenario"]).resolve())
-    actions = []
+    from wbrd_common.config import config_dir
+    from wbrd_common.launcher import dds_defaults
+
+    # the launcher's DDS defaults (the caller's environment wins), config/fastdds.xml included
+    actions = [
+        SetEnvironmentVariable(k, v) for k, v in dds_defaults(config_dir()).items() if k not in os.environ
+    ]
     for pkg, exe, ros_arguments in nodes(mode, options(values)):
         node = Node(package=pkg, executable=exe, ros_arguments=ros_arguments, output="screen")
         actions.append(node)

@@ -13,7 +13,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         # The project's one config/ (robot facts, per-node parameters, scenarios), installed
         # once, here; every package reads it through wbrd_common.config.config_dir().
-        ("share/" + package_name + "/config", glob("../../config/*.yaml")),
+        ("share/" + package_name + "/config", glob("../../config/*.yaml") + glob("../../config/*.xml")),
         ("share/" + package_name + "/config/scenarios", glob("../../config/scenarios/*.yaml")),
     ],
     install_requires=["setuptools"],

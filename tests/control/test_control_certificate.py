@@ -92,6 +92,27 @@ def test_riccati_solution_residual():
     assert np.abs(res).max() < 1e-12 and eigH.min() > 0 and eigcl.real.max() < 0
 
 
+def test_numpy_lyapunov_and_lqr_match_scipy():
+    """The start-up path solves its small Lyapunov and LQR equations with numpy only; scipy
+    (a test dependency here) is the reference."""
+    from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
+
+    rng = np.random.default_rng(3)
+    for n in (2, 3, 4, 5):
+        A = rng.normal(size=(n, n)) - 3.0 * n * np.eye(n)  # Hurwitz
+        Q = rng.normal(size=(n, n))
+        Q = Q @ Q.T
+        X = gains.solve_lyapunov(A, Q)
+        assert np.allclose(X, solve_continuous_lyapunov(A, Q), rtol=1e-10, atol=1e-12)
+        assert np.abs(A @ X + X @ A.T - Q).max() < 1e-10 * max(1.0, np.abs(X).max())
+    ka, kb = gains.lqr_double_integrator(4.0, 0.5, 0.01, scale=10.0)
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    P = solve_continuous_are(A, B, np.diag([4.0, 0.5]), np.array([[0.01]]))
+    K = (B.T @ P / 0.01)[0]
+    assert np.allclose([ka, kb], [K[0] * 10.0**2, K[1] * 10.0], rtol=1e-9)  # solved time-scaled
+
+
 def test_certify_command(tmp_path, capsys):
     assert certify_main([]) == 0
     assert "ACCEPTED" in capsys.readouterr().out

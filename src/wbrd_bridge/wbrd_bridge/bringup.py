@@ -153,6 +153,11 @@ class SerialBoard:
         self.frames = 0
 
     def _exchange(self, frame: bytes, seq: int) -> Telemetry:
+        """Send one frame and wait for the telemetry that answers it (``seq`` echoed).
+        Unsolicited telemetry (the power-on report, the periodic one) may arrive first: it
+        is skipped, not taken as the answer. A reply whose ``rejected`` count grew means the
+        board refused this frame."""
+        rejected_before = None if self.last is None else self.last.rejected
         self.port.read(65536)  # drop unsolicited telemetry: the reply to this frame counts
         self.port.write(frame)
         self.last_sent = time.monotonic()
@@ -161,23 +166,28 @@ class SerialBoard:
         reply = None
         while time.monotonic() < deadline:
             for f in self.decoder.feed(self.port.read(4096) or b""):
-                if isinstance(f, Telemetry):
-                    reply = f
-                    if f.seq == seq:
-                        self.last = f
-                        return f
-            if reply is None:
-                time.sleep(0.0005)
-            else:
-                break
+                if not isinstance(f, Telemetry):
+                    continue
+                reply = f
+                if f.seq == seq:
+                    self.last = f
+                    return f
+                if rejected_before is not None and f.rejected != rejected_before:
+                    self.last = f
+                    raise BringupError(self._refused(seq, f))
+            time.sleep(0.0005)
         if reply is not None:
             self.last = reply
-            raise BringupError(
-                f"the board refused frame {seq} (it reports seq {reply.seq}, {reply.rejected} refused, "
-                f"watchdog {reply.watchdog}, e-stop {reply.estop})"
-            )
+            raise BringupError(self._refused(seq, reply))
         raise BringupError(
             f"no telemetry reply from the board within {self.reply_timeout} s: check the port/baud"
+        )
+
+    @staticmethod
+    def _refused(seq: int, reply: Telemetry) -> str:
+        return (
+            f"the board refused frame {seq} (it reports seq {reply.seq}, {reply.rejected} refused, "
+            f"watchdog {reply.watchdog}, e-stop {reply.estop})"
         )
 
     def _next(self) -> int:

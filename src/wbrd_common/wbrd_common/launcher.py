@@ -26,6 +26,16 @@ WHOLE = re.compile(r"^[0-9]+$")
 # Defaults for every node (the caller's environment wins): localhost-only discovery, and
 # Fast DDS over UDP: its shared-memory files outlive a killed process, UDP on loopback does not.
 DDS_DEFAULTS = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+FASTDDS_PROFILE = "fastdds.xml"  # in config/: writer heartbeat 0.1 s (see the file)
+
+
+def dds_defaults(config: Path) -> Dict[str, str]:
+    """DDS_DEFAULTS plus ``FASTRTPS_DEFAULT_PROFILES_FILE`` = config/fastdds.xml (if present)."""
+    out = dict(DDS_DEFAULTS)
+    profile = Path(config) / FASTDDS_PROFILE
+    if profile.is_file():
+        out["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(profile)
+    return out
 
 
 def usage(prog: Optional[str] = None) -> str:
@@ -262,7 +272,7 @@ def node_env(config: Path, domain: int, environ: Optional[Dict[str, str]] = None
     env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
     env.pop(PROG_ENV, None)
     env["ROS_DOMAIN_ID"] = str(domain)
-    for key, value in DDS_DEFAULTS.items():
+    for key, value in dds_defaults(config).items():
         env.setdefault(key, value)
     env["PYTHONUNBUFFERED"] = "1"
     env["WBRD_CONFIG_DIR"] = str(config)
@@ -273,7 +283,7 @@ def node_env(config: Path, domain: int, environ: Optional[Dict[str, str]] = None
 def dry_run_text(settings: RunSettings) -> str:
     """What ``--dry-run`` prints: comment lines, then one command line per node (start order)."""
     nodes = graph_plan.plan(settings.mode, settings.options, config=settings.config)
-    env = {"WBRD_CONFIG_DIR": str(settings.config), **DDS_DEFAULTS}
+    env = {"WBRD_CONFIG_DIR": str(settings.config), **dds_defaults(settings.config)}
     if settings.domain is not None:
         env["ROS_DOMAIN_ID"] = str(settings.domain)
     env = [f"{k}={v}" for k, v in env.items()]

@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Union
 
 import numpy as np
-from scipy.linalg import lapack
 
 from wbrd_common import contract
 from wbrd_common.config import ConfigError, RobotConfig
@@ -249,15 +248,15 @@ class WbrdController:
         rate change within the period: a torque tau held for T changes the rate by
         (I - exp(-B T D^-1)) tau / B, not by T D^-1 tau. The equivalent double-integrator
         inertia is D_T = B T (I - exp(-B T D^-1))^-1 (a matrix function of D, by its
-        symmetric eigendecomposition, LAPACK dsyevd); D_T -> D as B T -> 0.
+        symmetric eigendecomposition, ``numpy.linalg.eigh``); D_T -> D as B T -> 0.
         ``sampled_emf_model: false`` uses D.
         """
         key = (self.anchor, q.tobytes())
         if key == self._inertia_key:
             return self._inertia_at
         D, G = self.models[self.anchor].mass_gravity(q)
-        lam, V, info = lapack.dsyevd(D)
-        if info != 0 or not lam[0] > 0:
+        lam, V = np.linalg.eigh(D)
+        if not lam[0] > 0:
             raise ValueError(f"nominal inertia not positive definite at q = {q}")
         if self.sampled_emf:  # lam_T = B T / (1 - exp(-B T / lam))
             lam = self._neg_bt / np.expm1(self._neg_bt / lam)

@@ -272,8 +272,9 @@ def _run(node: ControllerNode, executor) -> int:
         return 0
     # let the last messages (mode, actuation) go out: keep answering (idle: every PWM off, pumps
     # holding) until every reliable reader (the bridge, the recorder) has acknowledged what was
-    # published, so the last answer of a walk reached the bridge (a lost sample is re-sent only
-    # at the writer's next heartbeat); at least 0.3 s, at most EXIT_ACK_WAIT
+    # published, so the last answer of a walk reached the bridge (a lost sample is re-sent, and
+    # a sparse writer's last sample acknowledged, at the writer's next heartbeat: 0.1 s with
+    # config/fastdds.xml, 3 s by Fast DDS's default); at least 0.3 s, at most EXIT_ACK_WAIT
     from rclpy.duration import Duration
 
     now = Duration(seconds=0)
@@ -283,6 +284,7 @@ def _run(node: ControllerNode, executor) -> int:
         executor.spin_once(timeout_sec=0.05)
         waited = time.monotonic() - t0
         if waited >= 0.3 and all(p.wait_for_all_acked(now) for p in pubs):
+            node.get_logger().info(f"every reader acknowledged the last messages ({waited:.2f} s)")
             break
         if waited >= EXIT_ACK_WAIT:
             node.get_logger().warning(

@@ -71,14 +71,16 @@ def _vec(v, m=5):
 
 
 def lqr_double_integrator(q_a: float, q_b: float, r: float, scale: float = 1.0):
-    """Continuous LQR gains (ka, kb) of Delta'' = a; solved with time scaled by ``scale``."""
-    from scipy.linalg import solve_continuous_are
-
+    """Continuous LQR gains (ka, kb) of Delta'' = a; solved with time scaled by ``scale``
+    (the CARE A^T P + P A - P B R^-1 B^T P + Q = 0 through :func:`solve_riccati_plus`)."""
     # tau = scale t: dz/dtau = A z + B a / scale^2 with z = [Delta, Delta'/scale]
     A = np.array([[0.0, 1.0], [0.0, 0.0]])
     B = np.array([[0.0], [1.0]])
     Q = np.diag([q_a, q_b])
-    P = solve_continuous_are(A, B, Q, np.array([[r]]))
+    try:
+        P = solve_riccati_plus(A, -B @ B.T / r, Q)[0]
+    except ValueError as exc:
+        raise ValueError(f"LQR Riccati: {exc}") from exc
     res = A.T @ P + P @ A - P @ B @ B.T @ P / r + Q
     if np.abs(res).max() > 1e-8 * max(1.0, np.abs(P).max()):
         raise ValueError("LQR Riccati residual too large")
@@ -303,10 +305,17 @@ def check_riccati(g: Gains, cert: CertificateParams) -> Check:
     return Check("riccati", True, detail, vals)
 
 
+def solve_lyapunov(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """X with A X + X A^T = Q (A Hurwitz; a few states), by the Kronecker form
+    (I (x) A + A (x) I) vec(X) = vec(Q), numpy only (no scipy import at start-up)."""
+    n = A.shape[0]
+    eye = np.eye(n)
+    K = np.kron(eye, A) + np.kron(A, eye)
+    return np.linalg.solve(K, Q.reshape(-1, order="F")).reshape((n, n), order="F")
+
+
 def check_lyapunov(g: Gains, cert: CertificateParams) -> Check:
     """6. Lyapunov (eq. 27, equality) for the estimation error z0 = [e_a, e_b, rho~] per joint."""
-    from scipy.linalg import solve_continuous_lyapunov
-
     n = g.p + 3
     l1, l3, eps, ql = cert.lambda1, cert.lambda3, cert.epsilon, cert.q_l
     min_eig = np.inf
@@ -322,8 +331,8 @@ def check_lyapunov(g: Gains, cert: CertificateParams) -> Check:
         Pi1s = Pi1 @ S / wo
         rhs = Pi2s.T @ (l3 * np.eye(n)) @ Pi2s + Pi1s.T @ Pi1s / (l1 * eps) + ql * np.eye(n)
         try:
-            M = solve_continuous_lyapunov(Pi2s.T, -rhs)
-        except Exception as exc:  # pragma: no cover - scipy failure
+            M = solve_lyapunov(Pi2s.T, -rhs)
+        except np.linalg.LinAlgError as exc:  # singular: an eigenvalue pair sums to 0
             return Check("lyapunov", False, f"joint {j + 1}: {exc}", {"min_eig_M": float(min_eig)})
         M = 0.5 * (M + M.T)
         res = M @ Pi2s + Pi2s.T @ M + rhs

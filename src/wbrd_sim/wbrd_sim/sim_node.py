@@ -5,7 +5,8 @@ Per control tick k (period ``rates.control_period``, t_k = k * period, sim time)
 1. publish ``/clock`` = t_k (tick granularity only), the measurement stamped t_k
    (``camera/image_raw`` rgb8 when ``measurement: image``, else noisy ground truth on
    ``joint_states``), ``sim/joint_states``, ``sim/advance`` and ``contact``;
-2. wait (``spin_once``, wall-clock limit ``command_timeout``) for the ``actuation`` stamped
+2. wait (``spin_once``, wall-clock limit ``command_timeout``; ``start_timeout`` for the
+   first tick when a controller is awaited) for the ``actuation`` stamped
    t_k (wbrd_interfaces/Actuation: duties and pumps together, so a pump switch and the
    duties that go with it apply at the same tick);
 3. apply its pumps at t_k and its duties ``latency`` s (sim time) later, then publish
@@ -122,6 +123,7 @@ class SimNode(Node):
         c = plant.cfg
         self.rtf = c.real_time_factor
         self.timeout = c.command_timeout
+        self.start_timeout = c.start_timeout
         self.latency = c.latency
         self.noise = joint_noise_rad(c)
         self.camera_noise = camera_noise_rad(c)
@@ -266,13 +268,22 @@ class SimNode(Node):
             and self.pubs[meas].get_subscription_count() > 0
         )
 
+    def _tick_timeout(self) -> float:
+        """``command_timeout``; the first tick after a start or reset waits ``start_timeout``
+        when a controller is awaited: the twin sees the controller in the graph before every
+        other participant (the bridge, the recorder) has matched its writer, and a run whose
+        first answers are lost starts wrong (a HIL board applying nothing for seconds)."""
+        if self.k == 0 and self.wait_for_controller:
+            return max(self.start_timeout, self.timeout)
+        return self.timeout
+
     def _wait_topic(self, executor) -> None:
         """Sim mode: spin until the actuation stamped t_k came (or the timeout). Every
         ``resend_after`` s without it, the same measurement (same stamp, same pixels) goes out
         again: a sample lost while DDS was still matching endpoints (the graph's first tick) is
         asked for again, and the controller answers a repeated stamp with the same actuation."""
         now = time.monotonic()
-        deadline, resend = now + self.timeout, now + self.resend_after
+        deadline, resend = now + self._tick_timeout(), now + self.resend_after
         while rclpy.ok() and self._answer is None and not self._restart:
             now = time.monotonic()
             if now >= deadline:
@@ -295,7 +306,7 @@ class SimNode(Node):
                 resend[0] = time.monotonic() + self.resend_after
 
         assert self.board is not None
-        frame = self.board.wait_answer(mark, self.timeout, idle=idle)
+        frame = self.board.wait_answer(mark, self._tick_timeout(), idle=idle)
         if frame is not None and not self._restart:
             self._answer = (np.asarray(frame.duty, float), tuple(frame.pumps))
             self.applied += 1
@@ -324,6 +335,7 @@ class SimNode(Node):
                 self._wait_topic(executor)
             if self._restart:
                 continue
+            waited = self._tick_timeout()
             if self._answer is None:
                 self.missed += 1
                 duty = np.zeros(5)
@@ -334,7 +346,7 @@ class SimNode(Node):
                 if self.missed == 1 or self.missed % 20 == 0:
                     self.get_logger().warn(
                         f"missed tick {self.k} (t = {t:.2f} s): no command stamped t_k within "
-                        f"{self.timeout} s, duty 0 ({self.missed} missed so far)"
+                        f"{waited} s, duty 0 ({self.missed} missed so far)"
                     )
             else:
                 duty, pumps = self._answer
@@ -355,7 +367,7 @@ class SimNode(Node):
                 self._publish_diagnostics(
                     t_next,
                     DiagnosticStatus.WARN,
-                    f"missed tick {self.k - 1}: no command stamped t_k in {self.timeout}s, duty 0",
+                    f"missed tick {self.k - 1}: no command stamped t_k in {waited}s, duty 0",
                 )
             elif self.k % self.diag_every == 0:
                 self._publish_diagnostics(t_next)

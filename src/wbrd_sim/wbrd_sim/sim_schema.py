@@ -189,6 +189,13 @@ class SimParams:
     command_timeout: float = param(
         "wall-clock wait for the actuation stamped t_k (then a missed tick)", "s", gt=0.0, le=60.0
     )
+    start_timeout: float = param(
+        "wall-clock wait for the first tick's actuation when a controller is awaited "
+        "(wait_for_controller): endpoints may still be matching; then a missed tick",
+        "s",
+        gt=0.0,
+        le=600.0,
+    )
     resend_after: float = param(
         "no actuation for this long (wall clock): the same measurement is sent again (same stamp)",
         "s",
