@@ -81,6 +81,11 @@
       rebuild_max_age: 10        # frames a joint's filter runs unmeasured before it is forgotten
       rebuild_accel_deg: 0.15     # white acceleration, deg/frame^2 (sigma)
       rebuild_rate_deg: 5.0      # sigma of a new joint's rate, deg/frame
+      # Sign of a hidden joint near the straight pose: the chord cannot tell it there, and a
+      # filter that carries it through zero unseen guesses under acceleration (the mirror
+      # branch: up to 109 deg off on accelerating motions). Once the chord is in that zone the
+      # joint is NaN until its marker shows again.
+      rebuild_zero_sigma: 3.0    # straight zone: the chord within this many sigma of the straight pose's
       centroid_sigma_px: 0.06    # floor of the centroid noise (px) used to predict a rebuilt joint's error
                                  # (the frame's own link-length residuals give the actual level)
 

@@ -4,11 +4,13 @@ partial and full occlusion of one marker, and frames with nothing usable in them
 
 Every condition: no exception, no valid joint more than 5 deg off, >= 98 % of frames with
 all five joints valid (single frames, no history, both walking directions). One interior
-marker hidden: never a valid joint more than 5 deg off; the issue's goal of >= 95 % of frames
-with all five joints valid or reconstructed within 1 deg is NOT reached yet (measured: 89.8 %,
-asserted >= 88 %): near the straight pose the two-circle intersection is ill-posed and the
-joint filter's prior must carry the angle; where its predicted 3-sigma error exceeds
-chain.rebuild_max_err_deg the joints are NaN.
+marker hidden, on constant-rate and on accelerating (quintic) motions: never a valid joint
+more than 5 deg off. The issue's goal of >= 95 % of frames with all five joints valid or
+reconstructed within 1 deg is NOT reached (measured 55 % constant-rate, 50 % accelerating):
+near the straight pose the two-circle intersection cannot tell the joint's sign, and carrying
+it through zero on the joint filter's rate (89.7 % on constant-rate motion) published the
+mirror branch on accelerating motions, up to 109 deg off; the sign is now taken as lost there
+(chain.straight_zone) and the joints are NaN until the marker shows again.
 """
 
 import zlib
@@ -158,8 +160,11 @@ def test_partly_hidden_marker_rim_fit(cfg):
     assert valid >= 98 and np.nanmax(errs) <= 1.0
 
 
-def _motion(rng, side, n):
-    """A smooth motion between two random poses (the gait moves slowly between frames)."""
+def _motion(rng, side, n, profile="linear"):
+    """A smooth motion between two random poses (the gait moves slowly between frames):
+    ``linear`` at a constant joint rate, ``quintic`` from rest to rest (10 s^3 - 15 s^4 +
+    6 s^5: accelerating, as a gait phase; over 30 frames 2-4x the twin gait's largest
+    acceleration)."""
     (ta, pa), (tb, pb) = random_pose(rng, W, H, S, side, frac=0.7), random_pose(rng, W, H, S, side, frac=0.7)
 
     def base(p):
@@ -169,6 +174,8 @@ def _motion(rng, side, n):
     ba, bb = base(pa), base(pb)
     for i in range(n):
         f = i / (n - 1)
+        if profile == "quintic":
+            f = f * f * f * (10.0 + f * (-15.0 + 6.0 * f))
         th = (1 - f) * ta + f * tb
         p = synth.chain_points(th, (0, 0), (1 - f) * ba + f * bb, S)
         if side < 0:
@@ -177,14 +184,14 @@ def _motion(rng, side, n):
         yield th, p
 
 
-def test_one_interior_marker_hidden_is_reconstructed(cfg):
+@pytest.mark.parametrize("profile,seed,share", [("linear", 77, 0.50), ("quintic", 6, 0.45)])
+def test_one_interior_marker_hidden_is_reconstructed(cfg, profile, seed, share):
     """After a few clean frames one interior marker is hidden for the rest of a smooth motion:
-    no valid joint is ever > 5 deg off (a wrong branch after an unseen zero crossing was up to
-    108 deg before), reconstructions are flagged (Measurement.rebuilt); the share of frames
-    with all five joints within 1 deg is asserted at its measured level (goal 95 %: 89.7 %;
-    34 % before the joint filter, which replaced "keep the sign of the last known angle and
-    give up once it passed zero unseen")."""
-    rng = np.random.default_rng(77)
+    no valid joint is ever > 5 deg off (the mirror branch after a zero crossing carried
+    unseen was up to 109 deg off on accelerating motions), reconstructions are flagged
+    (Measurement.rebuilt); the share of frames with all five joints within 1 deg is asserted
+    at its measured level (goal 95 %; measured 55.1 % linear, 50.2 % quintic)."""
+    rng = np.random.default_rng(seed)
     r = synth.ROBOT.marker_radius * S
     n = good = flagged = 0
     worst = 0.0
@@ -192,7 +199,7 @@ def test_one_interior_marker_hidden_is_reconstructed(cfg):
         side = 1 if s % 2 == 0 else -1
         k = 1 + s % 5
         pipe = MarkerPipeline(cfg)
-        for i, (th, p) in enumerate(_motion(rng, side, 30)):
+        for i, (th, p) in enumerate(_motion(rng, side, 30, profile)):
             occ = (
                 None
                 if i < 3
@@ -211,11 +218,11 @@ def test_one_interior_marker_hidden_is_reconstructed(cfg):
             good += int(ok.all() and e.max() <= 1.0)
             flagged += int(m.rebuilt[k])
     print(
-        f"one interior marker hidden: {good}/{n} frames all five joints within 1 deg "
+        f"one interior marker hidden ({profile}): {good}/{n} frames all five joints within 1 deg "
         f"({flagged} flagged reconstructed), worst valid {worst:.2f} deg"
     )
     assert worst <= 5.0
-    assert good >= 0.88 * n, (good, n)
+    assert good >= share * n, (good, n)
     assert flagged >= good
 
 

@@ -28,6 +28,7 @@ The paper does not give the motor data; the values in robot.yaml are a plausible
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -70,6 +71,8 @@ class MotorBank:
         self.coulomb = motor.coulomb_friction * errors.friction_scale * errors.coulomb_scale
         self.viscous = motor.viscous_friction * errors.friction_scale * errors.viscous_scale
         self._half = (self.backlash / 2.0).tolist()
+        self._visc = np.broadcast_to(np.asarray(self.viscous, float), (n,)).tolist()
+        self._coul = np.broadcast_to(np.asarray(self.coulomb, float), (n,)).tolist()
         self.dc = DcMotor.from_params(motor)
         self.reset()
 
@@ -86,24 +89,33 @@ class MotorBank:
         return self.dc.voltage(d).tolist()
 
     def torque(self, volts: Sequence[float], omega: Sequence[float], dt: float) -> list:
-        """Output torques (N m) for the armature voltages and joint rates; updates backlash."""
-        w_all = np.asarray(omega, float)
-        i_all = self.dc.current(np.asarray(volts, float), w_all).tolist()
-        fric = -self.viscous * w_all
-        if self.e.coulomb_model == "smooth":
-            fric = fric - self.coulomb * np.tanh(w_all / self.e.smooth_speed)
-        fric = fric.tolist()
-        halves = self._half
-        k_t = self.dc.k_torque
+        """Output torques (N m) for the armature voltages and joint rates; updates backlash.
+
+        Called once per physics step (1 kHz) with five joints: plain float arithmetic, the
+        same formulas as ``DcMotor.current`` (numpy on 5-element arrays costs more than the
+        arithmetic itself)."""
+        dc = self.dc
+        ke, res, ilim, k_t = dc.k_emf, dc.resistance, dc.current_limit, dc.k_torque
+        smooth = self.e.smooth_speed if self.e.coulomb_model == "smooth" else 0.0
+        visc, coul, halves = self._visc, self._coul, self._half
         out = []
         for j in range(self.n):
-            i = i_all[j]
+            w = float(omega[j])
+            v = float(volts[j])
+            i = (v - ke * w) / res
+            if i > ilim:
+                i = ilim
+            elif i < -ilim:
+                i = -ilim
+            fric = -visc[j] * w
+            if smooth:
+                fric -= coul[j] * math.tanh(w / smooth)
             half = halves[j]
             if half > 0.0:
                 eng = self.engaged[j]
                 if eng == 0:
                     # gap open: motor side turns at no-load speed relative to the joint.
-                    self.gap[j] += (volts[j] / self.dc.k_emf - omega[j]) * dt
+                    self.gap[j] += (v / ke - w) * dt
                     if self.gap[j] >= half:
                         self.gap[j], eng = half, 1
                     elif self.gap[j] <= -half:
@@ -114,7 +126,7 @@ class MotorBank:
                     self.engaged[j] = 0
                     i = 0.0
             self.current[j] = i
-            out.append(k_t * i + fric[j])
+            out.append(k_t * i + fric)
         return out
 
     def duty_for_torque(self, tau: Sequence[float], omega: Sequence[float]) -> np.ndarray:

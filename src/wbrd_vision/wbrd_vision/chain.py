@@ -21,6 +21,7 @@ how well its marker distances fit the link lengths up to one common scale (px pe
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import List, Optional, Tuple
@@ -258,8 +259,8 @@ class JointFilter:
     """Constant-velocity Kalman filter of each joint angle over frames: state (theta, rate)
     in rad and rad/frame, white acceleration of ``chain.rebuild_accel_deg`` per frame^2; a
     joint not measured for ``chain.rebuild_max_age`` frames is forgotten. It is the prior
-    that picks the branch of a rebuilt marker and carries it through the straight pose
-    (``rebuild_joint``)."""
+    that picks the branch of a rebuilt marker (``rebuild_joint``); it does not carry the
+    sign through the straight pose (``straight_zone``)."""
 
     def __init__(self, cfg: VisionConfig):
         ch = cfg.chain
@@ -336,6 +337,31 @@ _F = np.array([[1.0, 1.0], [0.0, 1.0]])  # constant velocity, one frame
 _GRID_STEP = np.radians(0.05)
 
 
+def straight_zone(
+    points: np.ndarray, k: int, scale: float, cfg: VisionConfig, rel_scale_sigma: float, centroid_sigma: float
+) -> float:
+    """Half-width (rad) of the zone around the straight pose where hidden interior marker
+    k's chord cannot tell the joint's sign, when the chord is in it now; 0 when it is not.
+
+    The neighbours are d(theta) ~ r0 + r1 - r0 r1 theta^2 / (2 (r0 + r1)) apart near
+    theta = 0; the chord is in the zone when r0 + r1 - d < z sigma_d (z =
+    ``chain.rebuild_zero_sigma``, sigma_d the chord noise of :func:`rebuild_joint`), i.e.
+    |theta| < theta_z = sqrt(2 (r0 + r1) z sigma_d / (r0 r1)). There only the filter could
+    carry the sign, by extrapolating the joint's rate through zero unseen: under
+    acceleration a confident guess that can land on the mirror branch (off by twice the
+    angle; up to 109 deg measured on accelerating motions), so the pipeline takes the sign
+    as lost instead."""
+    L = cfg.link_lengths
+    r0, r1 = scale * L[k - 1], scale * L[k]
+    d = float(np.hypot(*(np.asarray(points[k + 1], float) - np.asarray(points[k - 1], float))))
+    zs = float(cfg.chain["rebuild_zero_sigma"]) * math.sqrt(
+        2.0 * centroid_sigma**2 + (rel_scale_sigma * (r0 + r1)) ** 2
+    )
+    if r0 + r1 - d >= zs:
+        return 0.0
+    return math.sqrt(2.0 * (r0 + r1) * zs / (r0 * r1))
+
+
 def rebuild_joint(
     points: np.ndarray,
     k: int,
@@ -353,8 +379,8 @@ def rebuild_joint(
     joint angle theta, the neighbours are ``d(theta) = sqrt(r0^2 + r1^2 + 2 r0 r1 cos theta)``
     apart. The two intersections (+-theta, mirror images across the chord) are the two
     minima of ``(d(theta) - d_seen)^2 / sigma_d^2``; adding ``(theta - mu)^2 / var`` of the
-    prior picks the branch, and near the straight pose -- where d hardly changes with theta
-    and the intersection alone is ill-posed -- the prior carries the angle through zero.
+    prior picks the branch (near the straight pose, where d hardly changes with theta, the
+    pipeline does not call this once the chord entered ``straight_zone``: the sign is lost).
     The MAP on a 0.05 deg grid over the joint's range is the angle; sigma is the posterior's
     RMS spread about it, which is large when the prior cannot tell the branches apart.
     sigma_d^2 = 2 sigma_c^2 + (rel_scale_sigma (r0 + r1))^2 (both neighbours' centroids,

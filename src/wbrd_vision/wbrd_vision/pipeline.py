@@ -12,9 +12,11 @@ differs from the printed algorithm and why). Per frame:
 3. Undistortion of the 7 centroids and the optional plane homography (wbrd_vision.calibration).
 4. A single hidden interior marker is rebuilt from its two neighbours and the link lengths
    (two-circle intersection, wbrd_vision.chain.rebuild_joint): the branch is the one the
-   joint's constant-velocity filter (chain.JointFilter, fed by every frame's angles) predicts,
-   and near the straight pose, where the intersection alone is ill-posed, the prediction
-   carries the angle through zero. Its joints are NaN if the branches cannot be told apart or
+   joint's constant-velocity filter (chain.JointFilter, fed by every frame's angles) predicts.
+   Near the straight pose the intersection cannot tell the joint's sign: once the chord is in
+   that zone (chain.straight_zone) the sign counts as lost and the joint stays NaN until its
+   marker is seen again (carrying it through zero on the filter's rate landed on the mirror
+   branch under acceleration). Its joints are also NaN if the branches cannot be told apart or
    the predicted 3-sigma error exceeds ``chain.rebuild_max_err_deg``; ``Measurement.rebuilt``
    flags the markers rebuilt (the camera node reports them in diagnostics).
 5. ``theta_j = side * wrap(T_{j+1} - T_j) - zero_offset_j``; a joint is valid only if both of
@@ -40,6 +42,7 @@ from .chain import (
     fit_chain,
     joint_angles,
     rebuild_joint,
+    straight_zone,
 )
 from .detect import Blob, Segmenter, fit_partial, reject_by_area
 from .params import VisionConfig
@@ -124,6 +127,9 @@ class MarkerPipeline:
         self.vel = np.zeros((N_MARKERS, 2))  # px/frame, for the tracking windows
         self.age = np.full(N_MARKERS, 10**6)
         self.joints.reset()
+        # per joint: its sign is known (seen since its hidden marker's chord was last in the
+        # straight zone, chain.straight_zone)
+        self.branch_ok = np.zeros(5, bool)
         self.ref_area: Optional[float] = None
         self.scale: Optional[float] = None
         self.side: Optional[int] = None
@@ -396,6 +402,10 @@ class MarkerPipeline:
                     continue  # a partly hidden neighbour's centroid is biased; the rebuild amplifies it
                 if k >= 2 and rebuilt[k - 2]:
                     continue  # joint k-1 would rest on two rebuilt markers: errors add up
+                if straight_zone(work, k, fit.scale, cfg, rel, cs) > 0.0:
+                    self.branch_ok[k - 1] = False  # its sign is lost until the marker shows
+                if not self.branch_ok[k - 1]:
+                    continue
                 prior = self.joints.prior(k - 1)
                 p, theta, sigma = rebuild_joint(work, k, fit.scale, cfg, rel, cs, side, prior)
                 if p is not None and prior is not None:
@@ -414,6 +424,8 @@ class MarkerPipeline:
         else:
             raw = joint_angles(work, side)
             angles = raw - cfg.calibration.zero_offsets
+            direct = np.isfinite(raw) & ~(rebuilt[:-2] | rebuilt[1:-1] | rebuilt[2:])
+            self.branch_ok[direct] = True  # markers j, j+1, j+2 seen: joint j's sign known
             # the filter: seen joints with the centroid noise, rebuilt ones with their spread
             sig_seen = 2.0 * cs / (fit.scale * self._l_min)
             js = np.flatnonzero(np.isfinite(raw) & ~prior_used)

@@ -101,6 +101,12 @@ class ChainParams:
         gt=0.0,
     )
     rebuild_rate_deg: float = param("joint filter: sigma of a new joint's rate", "deg/frame", gt=0.0)
+    rebuild_zero_sigma: float = param(
+        "straight zone of a hidden joint: its neighbours' distance within this many sigma of "
+        "the straight pose's (the chord cannot tell the joint's sign: NaN until it is seen)",
+        "",
+        gt=0.0,
+    )
     centroid_sigma_px: float = param(
         "floor of the centroid noise used to predict a rebuilt joint's error", "px", gt=0.0
     )
