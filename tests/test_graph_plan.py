@@ -200,6 +200,26 @@ def test_dry_run_text_is_a_script_of_the_plan():
     assert any("WBRD_CONFIG_DIR=" in line for line in lines if line.startswith("#"))
 
 
+def test_every_node_gets_the_projects_fast_dds_profile():
+    """config/fastdds.xml (writer heartbeat 0.1 s instead of Fast DDS's 3 s) reaches every
+    node through FASTRTPS_DEFAULT_PROFILES_FILE unless the caller set one; --dry-run shows it."""
+    import xml.etree.ElementTree as ET
+
+    env = launcher.node_env(CONFIG, 42, environ={})
+    profile = Path(env["FASTRTPS_DEFAULT_PROFILES_FILE"])
+    assert profile == CONFIG / "fastdds.xml"
+    ns = {"d": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    writer = ET.parse(profile).getroot().find("d:profiles/d:data_writer", ns)
+    assert writer is not None and writer.get("is_default_profile") == "true"
+    hb = writer.find("d:times/d:heartbeatPeriod", ns)
+    assert hb is not None
+    assert int(hb.find("d:sec", ns).text) + int(hb.find("d:nanosec", ns).text) * 1e-9 == 0.1
+    mine = launcher.node_env(CONFIG, 42, environ={"FASTRTPS_DEFAULT_PROFILES_FILE": "/x.xml"})
+    assert mine["FASTRTPS_DEFAULT_PROFILES_FILE"] == "/x.xml"  # the caller's environment wins
+    s = launcher.parse_args(["sim"], environ={})
+    assert f"FASTRTPS_DEFAULT_PROFILES_FILE={profile}" in launcher.dry_run_text(s).splitlines()[1]
+
+
 def test_usage_lists_every_graph_mode():
     text = launcher.usage("wbrd_graph.sh")
     assert text.startswith("usage: wbrd_graph.sh [MODE]")
