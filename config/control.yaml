@@ -45,8 +45,12 @@
     hadrc:
       p: 0                       # disturbance chain order (0 = classic 3-state ESO: chosen, see README "Control quality")
       gain_design: bandwidth     # bandwidth | riccati
-      wc: [8.0, 8.0, 8.0, 8.0, 8.0]        # controller bandwidth, rad/s (K_a = wc^2, K_b = 2 wc)
-      wo: [15.0, 15.0, 15.0, 15.0, 15.0]   # observer bandwidth, rad/s (all poles at -wo, ZOH); with p = 0 and error_source estimate, 15 beat 12, 20 and 25 on 20 random twins through the camera (benchmarks/control_montecarlo.py)
+      # wc, wo, adapt_gamma, adapt_min_scale, barrier_gain: the best of 80 wbrd_tune trials
+      # (objective mean RMS + 0.1 x energy / 1e6 over the nominal twin + random twins
+      # 2000-2003, through the camera; the Monte-Carlo twins 1000.. are held out), the same
+      # tool, budget and set as PD's and PID's gains below
+      wc: [9.488, 9.488, 9.488, 9.488, 9.488]        # controller bandwidth, rad/s (K_a = wc^2, K_b = 2 wc)
+      wo: [17.334, 17.334, 17.334, 17.334, 17.334]   # observer bandwidth, rad/s (all poles at -wo, ZOH)
       # riccati design weights (gain_design: riccati), scaled coordinates
       q_ctrl: [1.0, 1.0]         # LQR state weights [Delta_a, Delta_b] (time scaled by wc)
       r_ctrl: 1.0
@@ -57,13 +61,13 @@
       error_source: estimate     # 20 random twins: median RMS 0.0239 -> 0.0215 rad with wo 15 (control_montecarlo.py)
       scalar_gain: false         # true: g = 1/b0 (scalar inertia) instead of D^-1(x_a)
       b0_inertia: 0.08           # kg m^2, scalar nominal inertia for scalar_gain
-      barrier_gain: 2.0          # dimensionless: BLF term = -gain K_a z r^2/(1 - r^2), r = z/k (law.py)
+      barrier_gain: 0.965        # dimensionless: BLF term = -gain K_a z r^2/(1 - r^2), r = z/k (law.py)
       barrier_horizon: 0.1       # s, predicted position x + xhat_b * horizon enters the BLF
       # eq. 48 adaptation of K_a (per joint, law.AdaptiveGains):
       #   dk/dt = gamma Delta^2 / (V+ - |Delta|^2) - sigma (k - k_min), k in [min, max] x K_a0
-      adapt_gamma: 400.0
+      adapt_gamma: 165.69
       adapt_sigma: 0.5
-      adapt_min_scale: 0.6
+      adapt_min_scale: 0.6445
       adapt_max_scale: 2.0
       v_plus: 0.5                # rad^2, V+ of the BLF (eq. 20)
       # Our extension (not in the paper): inverse of a PWM dead zone, applied duty =
@@ -81,14 +85,15 @@
       # kp x {0.25, 0.5, 0.75}, kd x {0.02, 0.1}, ki x {3, 8}). The paper's gains as printed
       # (scale 1) saturate and oscillate on this twin at 20 Hz. The planar benchmark
       # (benchmarks/control_compare.py) sweeps its own scales.
-      # PD re-tuned by wbrd_tune with H-ADRC's and PID's budget (20 trials, objective mean RMS +
-      # 0.3 x energy / 1e6 over nominal + random twins 2000-2003, through the camera); PID's and
-      # H-ADRC's defaults scored at least as well as their studies' best trials and were kept.
-      pd_kp_scale: 0.549
-      pd_kd_scale: 0.00295
-      pid_kp_scale: 0.5
-      pid_kd_scale: 0.02
-      pid_ki_scale: 8.0
+      # PD and PID: the best of 80 wbrd_tune trials each, with H-ADRC's tool, budget,
+      # objective and tuning set (see hadrc above); every study's best beat the earlier
+      # defaults on that set (objective H-ADRC 0.0231 -> 0.0219, PD 0.0480 -> 0.0474,
+      # PID 0.0446 -> 0.0428).
+      pd_kp_scale: 0.5978
+      pd_kd_scale: 0.001932
+      pid_kp_scale: 0.4315
+      pid_kd_scale: 0.007234
+      pid_ki_scale: 13.66
       integral_limit: 120.0      # duty counts, anti-windup clamp of the integral term
     certificate:
       lambda1: 0.05              # Young-inequality weights of eq. 26-27 (scaled coordinates)

@@ -3,7 +3,8 @@ disturbance pushing joint 5 toward its upper limit (80 deg), the H-ADRC law with
 barrier term crosses the limit and the law with it stays inside (below limit - margin).
 
 The ablation "disturbance estimate off" (and fixed gains) is used so the push is not simply
-rejected by rhohat: the P term alone would settle at ~ 85 deg.
+rejected by rhohat: with wc = 8 rad/s (pinned here, whatever config/control.yaml's tuned
+bandwidth) the P term alone would settle at ~ 85 deg. The barrier gain is the configured one.
 """
 
 import math
@@ -25,6 +26,7 @@ def _run(barrier: bool) -> float:
             "barrier": barrier,
             "disturbance_estimate": False,
             "adaptive": False,
+            "hadrc.wc": [8.0] * 5,
             "gait.flat_deg": [0.0, 0.0, 0.0, 0.0, 60.0],
             "gait.lift_deg": 0.0,
             "gait.start_phase": "a",
