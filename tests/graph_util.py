@@ -164,8 +164,15 @@ def board_emulator(tmp_path: Path):
         env=ros_env(0),
     )
     lines: List[dict] = []
-    threading.Thread(
-        target=lambda: [lines.append(json.loads(l)) for l in proc.stdout if l.startswith("{")], daemon=True
-    ).start()
+
+    def read() -> None:  # a line that is not one JSON object is kept as such, not fatal to the reader
+        for line in proc.stdout:  # type: ignore[union-attr]  # (stdout=PIPE)
+            if line.startswith("{"):
+                try:
+                    lines.append(json.loads(line))
+                except ValueError:
+                    lines.append({"event": "unparsable", "line": line})
+
+    threading.Thread(target=read, daemon=True).start()
     wait_for(link.exists, 20, what="emulator pty")
     return proc, link, lines

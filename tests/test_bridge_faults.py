@@ -109,7 +109,11 @@ class Rig:
 def board(request, tmp_path):
     b = fault_board(request.param, tmp_path)
     yield b
+    log = list(b.applied)
     b.close()
+    # the board's log is one JSON object per line (an e-stop toggle printed from inside a
+    # signal handler once landed in the middle of a line and ended the log)
+    assert not [a for a in log if a.get("event") == "unparsable"]
 
 
 @pytest.fixture

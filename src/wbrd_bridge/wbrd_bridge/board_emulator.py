@@ -117,22 +117,33 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: running.__setitem__(0, False))
     signal.signal(signal.SIGINT, lambda *_: running.__setitem__(0, False))
 
-    def toggle_corrupt(*_):
-        pty.corrupt_rx = not pty.corrupt_rx
-        print(json.dumps({"t": round(pty.now(), 4), "event": "corrupt_rx", "on": pty.corrupt_rx}), flush=True)
+    # SIGUSR1 / SIGUSR2 only count here; the loop applies them and prints the event. (Printing
+    # inside the handler could land in the middle of the loop's own line, between its text and
+    # its newline, and a reader of one JSON object per line would choke on the merged line.)
+    pending = {signal.SIGUSR1: 0, signal.SIGUSR2: 0}
 
-    def toggle_estop(*_):
-        board.estop_input = not board.estop_input
-        print(
-            json.dumps({"t": round(pty.now(), 4), "event": "estop_input", "on": board.estop_input}),
-            flush=True,
-        )
+    def count(signum, _frame):
+        pending[signum] += 1
 
-    signal.signal(signal.SIGUSR1, toggle_corrupt)
-    signal.signal(signal.SIGUSR2, toggle_estop)
+    def apply_toggles() -> None:
+        for signum in (signal.SIGUSR1, signal.SIGUSR2):
+            while pending[signum]:
+                pending[signum] -= 1
+                if signum == signal.SIGUSR1:
+                    pty.corrupt_rx = not pty.corrupt_rx
+                    ev = {"event": "corrupt_rx", "on": pty.corrupt_rx}
+                else:
+                    with pty.cond:
+                        board.estop_input = not board.estop_input
+                    ev = {"event": "estop_input", "on": board.estop_input}
+                print(json.dumps({"t": round(pty.now(), 4), **ev}), flush=True)
+
+    signal.signal(signal.SIGUSR1, count)
+    signal.signal(signal.SIGUSR2, count)
     try:
         t_prev = t_pub = time.monotonic()
         while running[0]:
+            apply_toggles()
             pty.poll(0.002)
             if plant is not None and camera is not None:
                 now = time.monotonic()
