@@ -10,7 +10,7 @@ reconstructed within 1 deg is NOT reached (measured 55 % constant-rate, 50 % acc
 near the straight pose the two-circle intersection cannot tell the joint's sign, and carrying
 it through zero on the joint filter's rate (89.7 % on constant-rate motion) published the
 mirror branch on accelerating motions, up to 109 deg off; the sign is now taken as lost there
-(chain.straight_zone) and the joints are NaN until the marker shows again.
+(chain.in_straight_zone) and the joints are NaN until the marker shows again.
 """
 
 import zlib

@@ -260,7 +260,7 @@ class JointFilter:
     in rad and rad/frame, white acceleration of ``chain.rebuild_accel_deg`` per frame^2; a
     joint not measured for ``chain.rebuild_max_age`` frames is forgotten. It is the prior
     that picks the branch of a rebuilt marker (``rebuild_joint``); it does not carry the
-    sign through the straight pose (``straight_zone``)."""
+    sign through the straight pose (``in_straight_zone``)."""
 
     def __init__(self, cfg: VisionConfig):
         ch = cfg.chain
@@ -337,29 +337,28 @@ _F = np.array([[1.0, 1.0], [0.0, 1.0]])  # constant velocity, one frame
 _GRID_STEP = np.radians(0.05)
 
 
-def straight_zone(
-    points: np.ndarray, k: int, scale: float, cfg: VisionConfig, rel_scale_sigma: float, centroid_sigma: float
-) -> float:
-    """Half-width (rad) of the zone around the straight pose where hidden interior marker
-    k's chord cannot tell the joint's sign, when the chord is in it now; 0 when it is not.
+def _chord_var(r0: float, r1: float, rel_scale_sigma: float, centroid_sigma: float) -> float:
+    """Variance of the seen distance between a hidden marker's two neighbours: both
+    centroids, and the scale, 2 sigma_c^2 + (rel_scale_sigma (r0 + r1))^2."""
+    return 2.0 * centroid_sigma**2 + (rel_scale_sigma * (r0 + r1)) ** 2
 
-    The neighbours are d(theta) ~ r0 + r1 - r0 r1 theta^2 / (2 (r0 + r1)) apart near
-    theta = 0; the chord is in the zone when r0 + r1 - d < z sigma_d (z =
-    ``chain.rebuild_zero_sigma``, sigma_d the chord noise of :func:`rebuild_joint`), i.e.
-    |theta| < theta_z = sqrt(2 (r0 + r1) z sigma_d / (r0 r1)). There only the filter could
-    carry the sign, by extrapolating the joint's rate through zero unseen: under
-    acceleration a confident guess that can land on the mirror branch (off by twice the
-    angle; up to 109 deg measured on accelerating motions), so the pipeline takes the sign
-    as lost instead."""
+
+def in_straight_zone(
+    points: np.ndarray, k: int, scale: float, cfg: VisionConfig, rel_scale_sigma: float, centroid_sigma: float
+) -> bool:
+    """Whether hidden interior marker k's neighbours are as far apart as the straight pose
+    puts them, r0 + r1 - d < z sigma_d (z = ``chain.rebuild_zero_sigma``, sigma_d the chord
+    noise of :func:`rebuild_joint`); near theta = 0, d ~ r0 + r1 - r0 r1 theta^2 / (2 (r0 +
+    r1)), so that is |theta| < sqrt(2 (r0 + r1) z sigma_d / (r0 r1)). There the chord cannot
+    tell the joint's sign; only the filter could carry it, by extrapolating the joint's rate
+    through zero unseen: under acceleration a confident guess that can land on the mirror
+    branch (off by twice the angle; up to 109 deg measured on accelerating motions), so the
+    pipeline takes the sign as lost instead."""
     L = cfg.link_lengths
     r0, r1 = scale * L[k - 1], scale * L[k]
     d = float(np.hypot(*(np.asarray(points[k + 1], float) - np.asarray(points[k - 1], float))))
-    zs = float(cfg.chain["rebuild_zero_sigma"]) * math.sqrt(
-        2.0 * centroid_sigma**2 + (rel_scale_sigma * (r0 + r1)) ** 2
-    )
-    if r0 + r1 - d >= zs:
-        return 0.0
-    return math.sqrt(2.0 * (r0 + r1) * zs / (r0 * r1))
+    sd = math.sqrt(_chord_var(r0, r1, rel_scale_sigma, centroid_sigma))
+    return r0 + r1 - d < float(cfg.chain["rebuild_zero_sigma"]) * sd
 
 
 def rebuild_joint(
@@ -380,7 +379,7 @@ def rebuild_joint(
     apart. The two intersections (+-theta, mirror images across the chord) are the two
     minima of ``(d(theta) - d_seen)^2 / sigma_d^2``; adding ``(theta - mu)^2 / var`` of the
     prior picks the branch (near the straight pose, where d hardly changes with theta, the
-    pipeline does not call this once the chord entered ``straight_zone``: the sign is lost).
+    pipeline does not call this once the chord entered ``in_straight_zone``: the sign is lost).
     The MAP on a 0.05 deg grid over the joint's range is the angle; sigma is the posterior's
     RMS spread about it, which is large when the prior cannot tell the branches apart.
     sigma_d^2 = 2 sigma_c^2 + (rel_scale_sigma (r0 + r1))^2 (both neighbours' centroids,
@@ -398,7 +397,7 @@ def rebuild_joint(
     j = k - 1
     grid = np.arange(cfg.lower[j] - 0.05, cfg.upper[j] + 0.05, _GRID_STEP)
     dm = np.sqrt(r0 * r0 + r1 * r1 + 2.0 * r0 * r1 * np.cos(grid))
-    var_d = 2.0 * centroid_sigma**2 + (rel_scale_sigma * (r0 + r1)) ** 2
+    var_d = _chord_var(r0, r1, rel_scale_sigma, centroid_sigma)
     mu, var = prior
     cost = (grid - mu) ** 2 / var + (dm - d) ** 2 / var_d
     i = int(np.argmin(cost))

@@ -14,7 +14,7 @@ differs from the printed algorithm and why). Per frame:
    (two-circle intersection, wbrd_vision.chain.rebuild_joint): the branch is the one the
    joint's constant-velocity filter (chain.JointFilter, fed by every frame's angles) predicts.
    Near the straight pose the intersection cannot tell the joint's sign: once the chord is in
-   that zone (chain.straight_zone) the sign counts as lost and the joint stays NaN until its
+   that zone (chain.in_straight_zone) the sign counts as lost and the joint stays NaN until its
    marker is seen again (carrying it through zero on the filter's rate landed on the mirror
    branch under acceleration). Its joints are also NaN if the branches cannot be told apart or
    the predicted 3-sigma error exceeds ``chain.rebuild_max_err_deg``; ``Measurement.rebuilt``
@@ -40,9 +40,9 @@ from .chain import (
     decide_side,
     evaluate,
     fit_chain,
+    in_straight_zone,
     joint_angles,
     rebuild_joint,
-    straight_zone,
 )
 from .detect import Blob, Segmenter, fit_partial, reject_by_area
 from .params import VisionConfig
@@ -128,7 +128,7 @@ class MarkerPipeline:
         self.age = np.full(N_MARKERS, 10**6)
         self.joints.reset()
         # per joint: its sign is known (seen since its hidden marker's chord was last in the
-        # straight zone, chain.straight_zone)
+        # straight zone, chain.in_straight_zone)
         self.branch_ok = np.zeros(5, bool)
         self.ref_area: Optional[float] = None
         self.scale: Optional[float] = None
@@ -402,7 +402,7 @@ class MarkerPipeline:
                     continue  # a partly hidden neighbour's centroid is biased; the rebuild amplifies it
                 if k >= 2 and rebuilt[k - 2]:
                     continue  # joint k-1 would rest on two rebuilt markers: errors add up
-                if straight_zone(work, k, fit.scale, cfg, rel, cs) > 0.0:
+                if in_straight_zone(work, k, fit.scale, cfg, rel, cs):
                     self.branch_ok[k - 1] = False  # its sign is lost until the marker shows
                 if not self.branch_ok[k - 1]:
                     continue
