@@ -153,7 +153,10 @@ def test_node_offers_the_contract(pkg, exe, domain, ros, tmp_path):
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
     io = contract.NODE_IO[exe]
-    node = NodeProcess(pkg, exe, node_args(exe), domain, tmp_path)
+    # the bridge, with no board on its port, gives up after open_timeout (2 s) and exits: keep
+    # it trying for the whole check (on a loaded box discovery alone can take longer than 2 s)
+    extra = ("-p", "open_timeout:=30.0") if exe == "wbrd_bridge" else ()
+    node = NodeProcess(pkg, exe, node_args(exe, *extra), domain, tmp_path)
     try:
 
         def full(t):
