@@ -15,6 +15,7 @@
     stale_limit: 0.5             # s on the steady clock without a valid measurement -> safe stop
     max_invalid_frames: 5        # consecutive NaN measurements tolerated (observer predicts)
     watchdog_period: 0.05        # s, steady-clock timer that checks for stale measurements
+    executor: events             # events (rclpy's EventsExecutor: measurement -> board 1 ms faster) | single
     nominal_mass_scale: 1.0      # nominal model masses = robot.link_masses * this
     nominal_gravity: true        # the nominal drift includes gravity G(x_a) (wbrd_control.nominal, numpy)
     emf_compensation: estimate   # omega in the duty map: estimate (xhat_b) | reference (x_b*) | none; H-ADRC refuses the last two where B T > lambda_min(D) (here 3.5x: the sampled loop oscillates)

@@ -16,6 +16,11 @@
     overlay: false               # publish camera/overlay (markers, chain, angles)
     method: hsv                  # marker pipeline: hsv (this package's) | literal (paper Algorithm 1 as printed)
     diagnostics_period: 1.0      # s
+    # The controller's reference (topic reference: x* and its rate, stamped with the frame it
+    # answered), extrapolated to each frame's stamp, is the prior of a joint rebuilt from a
+    # hidden marker (chain.hint_sigma_deg): it keeps the joint's sign through the straight pose.
+    reference_hint: true
+    reference_max_age: 0.25      # s: an older reference (controller stopped, no gait) is ignored
     calibration_file: ""         # optional params file written by wbrd_calibrate (overrides calibration.*)
 
     # ------------------------------------------------------------------ colours
@@ -77,15 +82,22 @@
       # The rebuild's prior: a constant-velocity filter of each joint angle over frames. It picks
       # the intersection's branch and carries the angle through the straight pose, where the
       # intersection alone is ill-posed. Acceleration: a gait joint swinging 40 deg with a 4 s
-      # period at 20 fps changes its rate by <= 0.25 deg/frame per frame.
+      # period at 20 fps changes its rate by <= 0.25 deg/frame per frame; 0.3 also covers the
+      # tests' accelerating motions (2-4x that: with 0.15 the filter lagged them by 1-3 deg).
       rebuild_max_age: 10        # frames a joint's filter runs unmeasured before it is forgotten
-      rebuild_accel_deg: 0.15     # white acceleration, deg/frame^2 (sigma)
+      rebuild_accel_deg: 0.3     # white acceleration, deg/frame^2 (sigma)
       rebuild_rate_deg: 5.0      # sigma of a new joint's rate, deg/frame
       # Sign of a hidden joint near the straight pose: the chord cannot tell it there, and a
       # filter that carries it through zero unseen guesses under acceleration (the mirror
       # branch: up to 109 deg off on accelerating motions). Once the chord is in that zone the
       # joint is NaN until its marker shows again.
       rebuild_zero_sigma: 3.0    # straight zone: the chord within this many sigma of the straight pose's
+      # Where the joints are expected (the camera node: the controller's last reference,
+      # extrapolated with its rate to the frame's stamp) is a prior of a rebuilt joint that
+      # does not lose its sign in the straight zone; its sigma is the controller's tracking
+      # error per joint (twin: 0.35 deg RMS nominal, 0.6 deg on randomised plants) plus the
+      # extrapolation's. Without a hint (no controller yet) the filter alone is the prior.
+      hint_sigma_deg: 1.0
       centroid_sigma_px: 0.06    # floor of the centroid noise (px) used to predict a rebuilt joint's error
                                  # (the frame's own link-length residuals give the actual level)
 

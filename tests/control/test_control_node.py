@@ -235,3 +235,32 @@ def test_full_gait_in_lock_step_exits_zero(tmp_path):
     assert rc == 0, proc.log_path.read_text()
     assert "gait done" in proc.log_path.read_text()
     assert world_points(plant, placement)[0, 0] > 0.1  # one cycle: ~0.12 m toward +x
+
+
+def test_executor_parameter_picks_the_events_executor_by_default():
+    """config/control.yaml ``executor: events``: the controller spins on rclpy's EventsExecutor
+    (measurement -> board ~1 ms shorter, benchmarks/hil_latency.py); ``single`` keeps the
+    SingleThreadedExecutor. (The node's own watchdog and lock-step tests above run on it.)"""
+    from types import SimpleNamespace
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
+
+    from wbrd_common import config
+    from wbrd_control.controller_node import _executor
+
+    assert config.load_node_params("wbrd_controller")["executor"] == "events"
+    ctx_was_up = rclpy.ok()
+    if not ctx_was_up:
+        rclpy.init()
+    try:
+        ev = _executor(SimpleNamespace(executor_kind="events"))
+        st = _executor(SimpleNamespace(executor_kind="single"))
+        ref = EventsExecutor()  # a factory function: its product's type is the class
+        assert type(ev) is type(ref) and isinstance(st, SingleThreadedExecutor)
+        for e in (ev, st, ref):
+            e.shutdown()
+    finally:
+        if not ctx_was_up:
+            rclpy.try_shutdown()

@@ -5,12 +5,10 @@ partial and full occlusion of one marker, and frames with nothing usable in them
 Every condition: no exception, no valid joint more than 5 deg off, >= 98 % of frames with
 all five joints valid (single frames, no history, both walking directions). One interior
 marker hidden, on constant-rate and on accelerating (quintic) motions: never a valid joint
-more than 5 deg off. The issue's goal of >= 95 % of frames with all five joints valid or
-reconstructed within 1 deg is NOT reached (measured 55 % constant-rate, 50 % accelerating):
-near the straight pose the two-circle intersection cannot tell the joint's sign, and carrying
-it through zero on the joint filter's rate (89.7 % on constant-rate motion) published the
-mirror branch on accelerating motions, up to 109 deg off; the sign is now taken as lost there
-(chain.in_straight_zone) and the joints are NaN until the marker shows again.
+more than 5 deg off; with the controller's reference as hint (as the camera node gets it) the
+issue's goal of >= 95 % of frames with all five joints valid or reconstructed within 1 deg
+holds (95.8 % constant-rate, 97.5 % accelerating); without a hint the sign of the hidden joint
+is lost near the straight pose (chain.in_straight_zone) and the share is 54.5 % / 54.9 %.
 """
 
 import zlib
@@ -184,21 +182,42 @@ def _motion(rng, side, n, profile="linear"):
         yield th, p
 
 
-@pytest.mark.parametrize("profile,seed,share", [("linear", 77, 0.50), ("quintic", 6, 0.45)])
-def test_one_interior_marker_hidden_is_reconstructed(cfg, profile, seed, share):
+HINT_BIAS_DEG = 0.6  # the controller's tracking error per joint on randomised plants (twin)
+
+
+@pytest.mark.parametrize(
+    "profile,seed,hint,share",
+    [
+        ("linear", 77, False, 0.50),
+        ("quintic", 6, False, 0.45),
+        ("linear", 77, True, 0.95),
+        ("quintic", 6, True, 0.95),
+    ],
+)
+def test_one_interior_marker_hidden_is_reconstructed(cfg, profile, seed, hint, share):
     """After a few clean frames one interior marker is hidden for the rest of a smooth motion:
-    no valid joint is ever > 5 deg off (the mirror branch after a zero crossing carried
-    unseen was up to 109 deg off on accelerating motions), reconstructions are flagged
-    (Measurement.rebuilt); the share of frames with all five joints within 1 deg is asserted
-    at its measured level (goal 95 %; measured 55.1 % linear, 50.2 % quintic)."""
+    no valid joint is ever > 5 deg off, reconstructions are flagged (Measurement.rebuilt).
+
+    Without a hint the share of frames with all five joints within 1 deg is asserted at its
+    measured level (54.5 % constant-rate, 54.9 % accelerating): the sign of the hidden joint
+    is lost in the straight zone (chain.in_straight_zone). With a hint, as the camera node
+    takes it from the controller's reference, the issue's goal holds: >= 95 %. The hint is
+    what the camera node computes from the reference of the frame before (its value plus its
+    rate times one frame; here the last two true angles extrapolated) plus the controller's
+    tracking error (a constant offset per joint and motion, sigma HINT_BIAS_DEG). Frames in
+    which the occluder also covers another marker (a folded chain brings a neighbour under
+    it) are not "one marker hidden": they are counted apart and not scored."""
     rng = np.random.default_rng(seed)
+    hrng = np.random.default_rng(seed + 1)  # the hint's own stream: the images stay the same
     r = synth.ROBOT.marker_radius * S
-    n = good = flagged = 0
+    n = good = flagged = other = 0
     worst = 0.0
     for s in range(24):
         side = 1 if s % 2 == 0 else -1
         k = 1 + s % 5
         pipe = MarkerPipeline(cfg)
+        bias = np.radians(hrng.normal(0.0, HINT_BIAS_DEG, 5))
+        past = []
         for i, (th, p) in enumerate(_motion(rng, side, 30, profile)):
             occ = (
                 None
@@ -206,7 +225,11 @@ def test_one_interior_marker_hidden_is_reconstructed(cfg, profile, seed, share):
                 else [("ellipse", p[k, 0], p[k, 1], 1.6 * r, 1.6 * r, 0.0, (120.0, 120.0, 120.0))]
             )
             fr = render(p, th, side, W, H, S, rng, Effects(), occluders=occ)
-            m = pipe.process(fr.image)
+            h = None
+            if hint:
+                h = (2.0 * past[-1] - past[-2] if len(past) >= 2 else th) + bias
+            past.append(th)
+            m = pipe.process(fr.image, hint=h)
             if i < 3:
                 continue
             assert fr.coverage[k] == 1.0
@@ -214,12 +237,16 @@ def test_one_interior_marker_hidden_is_reconstructed(cfg, profile, seed, share):
             ok = np.isfinite(e)
             if ok.any():
                 worst = max(worst, float(e[ok].max()))
+            if np.delete(fr.coverage, k).max() > 0.0:
+                other += 1
+                continue
             n += 1
             good += int(ok.all() and e.max() <= 1.0)
             flagged += int(m.rebuilt[k])
     print(
-        f"one interior marker hidden ({profile}): {good}/{n} frames all five joints within 1 deg "
-        f"({flagged} flagged reconstructed), worst valid {worst:.2f} deg"
+        f"one interior marker hidden ({profile}, hint {hint}): {good}/{n} frames all five joints "
+        f"within 1 deg = {good / n:.3f} ({flagged} flagged reconstructed; {other} frames with "
+        f"another marker covered too, not scored), worst valid {worst:.2f} deg"
     )
     assert worst <= 5.0
     assert good >= share * n, (good, n)

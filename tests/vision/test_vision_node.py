@@ -188,3 +188,97 @@ def test_image_message_conversion():
         image_to_rgb(Image(height=5, width=7, encoding="mono8", step=7, data=bytes(35)))
     with pytest.raises(ValueError, match="do not fit"):
         image_to_rgb(Image(height=5, width=7, encoding="rgb8", step=21, data=bytes(20)))
+
+
+@pytest.mark.graph
+def test_node_takes_the_controllers_reference_as_the_prior_of_a_hidden_joint(tmp_path):
+    """Marker 3 hidden while joint 3 swings through the straight pose (+15 -> -15 deg): without
+    a reference the joint's sign is lost in the straight zone and joints 2-4 are NaN from then
+    on; with the controller's reference published (x* = truth + 0.5 deg, x_b* its rate, stamped
+    with the frame before, as the controller does) every frame's five joints are valid and
+    within 1 deg, through DDS, and diagnostics say a reference arrived."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    import synth
+    from synth import Effects, err_deg, render
+    from wbrd_common import ros as wros
+
+    W, H, S, n, dt = 640, 480, 700.0, 21, 0.05
+    node = NodeProcess(
+        "wbrd_vision", "wbrd_camera", ["--ros-args", "-r", "__ns:=/wbrd"], DOMAIN + 1, tmp_path
+    )
+    ros = RosHarness(DOMAIN + 1)
+    rng = np.random.default_rng(3)
+    r = synth.ROBOT.marker_radius * S
+
+    def motion():
+        out = []
+        for i in range(n):
+            th = np.radians([20.0, -30.0, 15.0 - 30.0 * i / (n - 1), 25.0, -15.0])
+            p = synth.chain_points(th, (0, 0), 0.0, S)
+            p += np.array([W, H]) / 2 - (p.min(axis=0) + p.max(axis=0)) / 2
+            occ = None if i < 3 else [("ellipse", p[3, 0], p[3, 1], 1.6 * r, 1.6 * r, 0.0, (120.0,) * 3)]
+            out.append((th, render(p, th, 1, W, H, S, rng, Effects(), occluders=occ).image))
+        return out
+
+    frames = motion()
+    try:
+        got, diags = [], []
+        pub = wros.create_pub(ros.node, "camera/image_raw")
+        ref = wros.create_pub(ros.node, "reference")
+        sub = wros.create_sub(ros.node, "joint_states", got.append)
+        sub2 = ros.node.create_subscription(  # noqa: F841 (kept alive for the test)
+            DiagnosticArray, "/diagnostics", diags.append, 10
+        )
+        wait_for(
+            lambda: (
+                pub.get_subscription_count() >= 1
+                and ref.get_subscription_count() >= 1
+                and sub.get_publisher_count() >= 1
+            ),
+            30,
+            ros.spin,
+            f"matching\n{node.log()}",
+        )
+        errs = {}
+        for run, with_ref in enumerate((False, True)):
+            e = []
+            for i, (th, img) in enumerate(frames):
+                t = 100.0 * (run + 1) + i * dt
+                if with_ref and i > 0:
+                    rate = (th - frames[i - 1][0]) / dt
+                    ref.publish(
+                        wros.joint_state(wros.sec_to_stamp(t - dt), frames[i - 1][0] + np.radians(0.5), rate)
+                    )
+                    ros.spin(0.05)
+                stamp = wros.sec_to_stamp(t)
+                pub.publish(wros.rgb_to_image(img, stamp=stamp))
+                k = len(got)
+                wait_for(lambda: len(got) > k, 20, ros.spin, f"joint_states {run} {i}\n{node.log()}")
+                assert (got[-1].header.stamp.sec, got[-1].header.stamp.nanosec) == (stamp.sec, stamp.nanosec)
+                e.append(err_deg(np.asarray(got[-1].position), th))
+            errs[with_ref] = np.array(e)[3:]
+        without, with_ = errs[False], errs[True]
+        print(
+            "hidden joint 3 error without / with the reference (deg):",
+            np.round(without[:, 2], 2),
+            np.round(with_[:, 2], 2),
+        )
+        assert np.isnan(without[-5:, 1:4]).all()  # sign lost: NaN, never the mirror branch
+        assert np.nanmax(without) <= 5.0
+        assert np.isfinite(with_).all() and with_.max() <= 1.0, with_
+        wait_for(
+            lambda: any(
+                kv.key == "reference_hint" and kv.value == "True"
+                for d in diags
+                for st in d.status
+                for kv in st.values
+            ),
+            20,
+            ros.spin,
+            "diagnostics reference_hint",
+        )
+    finally:
+        ros.close()
+        rc = node.stop()
+    assert rc == 0, node.log()

@@ -185,8 +185,8 @@ NODE_IO: Dict[str, Dict[str, Tuple[str, ...]]] = {
     },
     "wbrd_camera": {
         "pub": ("joint_states", "camera/overlay", "/diagnostics"),
-        "sub": ("camera/image_raw",),
-        "optional": ("camera/overlay", "camera/image_raw"),
+        "sub": ("camera/image_raw", "reference"),
+        "optional": ("camera/overlay", "camera/image_raw", "reference"),
     },
     "wbrd_bridge": {
         "pub": ("board/state", "/diagnostics"),

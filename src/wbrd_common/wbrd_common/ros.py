@@ -237,14 +237,15 @@ def diagnostic_array(node, level: int, message: str, values: Mapping[str, Any], 
 def spin_node(
     node_factory: Callable[[], Any],
     args: Optional[Sequence[str]] = None,
-    executor_factory: Optional[Callable[[], Any]] = None,
+    executor_factory: Optional[Callable[[Any], Any]] = None,
     run: Optional[Callable[[Any, Any], Optional[int]]] = None,
 ) -> int:
     """Init, build the node, spin until SIGINT/SIGTERM, shut down cleanly; exit code.
 
     ``run(node, executor)`` replaces the plain ``executor.spin()`` for nodes with their own
     loop (lock-step twin, controller that exits when its gait is done) and returns the exit
-    code. A ConfigError exits 2 with its message. (``with rclpy.init():`` does not work on
+    code. ``executor_factory(node)`` chooses the executor (default SingleThreadedExecutor).
+    A ConfigError exits 2 with its message. (``with rclpy.init():`` does not work on
     Jazzy, hence try/finally.)
     """
     # rclpy's own SIGINT and SIGTERM handlers shut the context down and wake the executor
@@ -255,7 +256,7 @@ def spin_node(
     code = 0
     try:
         node = node_factory()
-        executor = executor_factory() if executor_factory else rclpy.executors.SingleThreadedExecutor()
+        executor = executor_factory(node) if executor_factory else rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
         if run is None:
             executor.spin()

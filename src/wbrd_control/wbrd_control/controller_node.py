@@ -56,6 +56,7 @@ class ControllerNode(Node):
     def __init__(self):
         super().__init__("wbrd_controller")
         p, robot = wros.declare_typed(self, ControllerParams)
+        self.executor_kind = p.executor
         self.params: ControllerParams = p
         self.core = WbrdController(p, robot, log_cb=self._on_transition)
         self.get_logger().info("gain certificate:\n" + self.core.certificate.text())
@@ -261,6 +262,21 @@ class ControllerNode(Node):
         return self._reply(response, self.core.reset(), "reset: idle")
 
 
+def _executor(node: ControllerNode):
+    """The node's executor (parameter ``executor``). rclpy's EventsExecutor (experimental in
+    Jazzy, C++) wakes on each DDS event instead of rebuilding a wait set per spin: the HIL
+    path measurement -> board is ~1 ms shorter (benchmarks/hil_latency.py: 3.4-4.2 ms against
+    4.7-5.8 ms, back to back). The bridge keeps the SingleThreadedExecutor: under the
+    EventsExecutor it stopped sending frames after ~100 measurements."""
+    if node.executor_kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    from rclpy.executors import SingleThreadedExecutor
+
+    return SingleThreadedExecutor()
+
+
 EXIT_ACK_WAIT = 4.0  # s, longest wait for the readers' acknowledgements at exit
 
 
@@ -295,7 +311,7 @@ def _run(node: ControllerNode, executor) -> int:
 
 
 def main(args=None) -> None:
-    raise SystemExit(wros.spin_node(ControllerNode, args=args, run=_run))
+    raise SystemExit(wros.spin_node(ControllerNode, args=args, run=_run, executor_factory=_executor))
 
 
 if __name__ == "__main__":

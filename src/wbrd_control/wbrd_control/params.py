@@ -162,6 +162,11 @@ class ControllerParams:
     watchdog_period: float = param(
         "steady-clock timer that checks for stale measurements", "s", gt=0.0, le=10.0
     )
+    executor: str = param(
+        "rclpy executor: events (rclpy.experimental.EventsExecutor: ~1 ms less from measurement "
+        "to actuation) | single (SingleThreadedExecutor)",
+        choices=("events", "single"),
+    )
     nominal_mass_scale: float = param("nominal model masses = robot.link_masses x this", gt=0.0, le=10.0)
     nominal_gravity: bool = param("the nominal drift includes gravity G(x_a)")
     emf_compensation: str = param(

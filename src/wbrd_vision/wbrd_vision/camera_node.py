@@ -12,6 +12,9 @@ joint_5 rear -> front, rad, NaN = not trusted) stamped with the frame's capture 
 image header stamp for ``topic``), even when every joint is NaN: the controller is frame-driven
 and the twin waits for one command per frame. Optional ``camera/overlay`` (``overlay: true``),
 ``/diagnostics`` every ``diagnostics_period`` (fps, detection rate, valid joints, latency).
+Subscribes to the controller's ``reference`` (``reference_hint``): the last one, moved on by its
+rate to the frame's stamp, is the prior of a joint rebuilt from a hidden marker (the pipeline's
+``hint``); it never changes a joint whose three markers are seen.
 A frame that cannot be decoded or used (any encoding, size, content), or any exception in the
 core, gets an all-NaN joint_states (the safe answer), a logged error and the reason in
 /diagnostics (``last_error``, ``last_reason``); the node keeps running.
@@ -57,6 +60,11 @@ class CameraNode(Node):
         self.pub_overlay = wros.create_pub(self, "camera/overlay") if v.overlay else None
         self.pub_diag = wros.create_pub(self, "/diagnostics")
         self.source_kind = v.source
+        # the controller's last reference: (stamp s, x*, x_b*), the prior of a rebuilt joint
+        self._ref: Optional[tuple] = None
+        self.ref_max_age = float(v.reference_max_age)
+        if v.reference_hint:
+            self.sub_ref = wros.create_sub(self, "reference", self._on_reference)
         self.src = None
         if self.source_kind == "topic":
             self.sub = wros.create_sub(self, "camera/image_raw", self._on_image)
@@ -112,6 +120,29 @@ class CameraNode(Node):
             rgb = None
         self._handle(rgb, msg.header)
 
+    def _on_reference(self, msg) -> None:
+        t = wros.stamp_to_sec(msg.header.stamp)
+        if self._ref is not None and t <= self._ref[0]:
+            return  # out of order or repeated
+        try:
+            x = wros.joint_arrays(msg, "position")
+            xb = wros.joint_arrays(msg, "velocity")
+        except wros.ContractError as exc:
+            self._error(f"reference ignored: {exc}")
+            return
+        self._ref = (t, x, np.where(np.isfinite(xb), xb, 0.0))
+
+    def _hint(self, header) -> Optional[np.ndarray]:
+        """Where the joints are expected at this frame: the last reference (from an earlier
+        frame) moved on by its rate, x* + x_b* (t_frame - t_ref); None without a recent one."""
+        if self._ref is None:
+            return None
+        t_ref, x, xb = self._ref
+        dt = wros.stamp_to_sec(header.stamp) - t_ref
+        if not 0.0 < dt <= self.ref_max_age:
+            return None
+        return x + xb * dt
+
     def _on_timer(self) -> None:
         fr = self.src.read()
         if fr is None:
@@ -135,7 +166,7 @@ class CameraNode(Node):
                 if self.method is VisionMethod.LITERAL:
                     angles = literal_angles(rgb, self.cfg)[0]
                 else:
-                    m = self.pipe.process(rgb)  # never raises: NaN + reason
+                    m = self.pipe.process(rgb, hint=self._hint(header))  # never raises: NaN + reason
                     angles = m.angles
                     self._reason = m.reason
                     self.n_rebuilt += int(np.count_nonzero(m.rebuilt))
@@ -197,6 +228,7 @@ class CameraNode(Node):
             "last_error": self._last_error,
             "last_reason": self._reason,  # why joints were NaN in the last frame
             "reconstructed_markers": self.n_rebuilt,  # rebuilt hidden markers this period
+            "reference_hint": self._ref is not None,  # a controller reference has arrived
             "white_balance": " ".join(f"{g:.3f}" for g in self.pipe.seg.gains),
         }
         if n == 0:

@@ -259,8 +259,8 @@ class JointFilter:
     """Constant-velocity Kalman filter of each joint angle over frames: state (theta, rate)
     in rad and rad/frame, white acceleration of ``chain.rebuild_accel_deg`` per frame^2; a
     joint not measured for ``chain.rebuild_max_age`` frames is forgotten. It is the prior
-    that picks the branch of a rebuilt marker (``rebuild_joint``); it does not carry the
-    sign through the straight pose (``in_straight_zone``)."""
+    that picks the branch of a rebuilt marker (``rebuild_joint``, with the frame's hint when
+    there is one); it does not carry the sign through the straight pose (``in_straight_zone``)."""
 
     def __init__(self, cfg: VisionConfig):
         ch = cfg.chain
@@ -321,6 +321,11 @@ class JointFilter:
         self.known[js] = True
         self.age[js] = 0
 
+    def restart(self, j: int, z: float, r: float) -> None:
+        """Start joint j afresh from a measurement z (rad) of variance r, rate unknown."""
+        self.known[j] = False
+        self.update(j, z, r)
+
     def fuse_posterior(self, j: int, theta: float, var: float, prior: Tuple[float, float]) -> None:
         """Take a posterior (theta, var) that already includes this frame's prior: the
         measurement it amounts to, 1/r = 1/var - 1/prior_var (none if it adds nothing)."""
@@ -337,6 +342,17 @@ _F = np.array([[1.0, 1.0], [0.0, 1.0]])  # constant velocity, one frame
 _GRID_STEP = np.radians(0.05)
 
 
+def fuse_gaussians(
+    a: Optional[Tuple[float, float]], b: Optional[Tuple[float, float]]
+) -> Optional[Tuple[float, float]]:
+    """The product of two independent Gaussian beliefs (mean, variance) of one angle; either
+    may be None (then the other is the result)."""
+    if a is None or b is None:
+        return a if b is None else b
+    var = 1.0 / (1.0 / a[1] + 1.0 / b[1])
+    return var * (a[0] / a[1] + b[0] / b[1]), var
+
+
 def _chord_var(r0: float, r1: float, rel_scale_sigma: float, centroid_sigma: float) -> float:
     """Variance of the seen distance between a hidden marker's two neighbours: both
     centroids, and the scale, 2 sigma_c^2 + (rel_scale_sigma (r0 + r1))^2."""
@@ -350,10 +366,11 @@ def in_straight_zone(
     puts them, r0 + r1 - d < z sigma_d (z = ``chain.rebuild_zero_sigma``, sigma_d the chord
     noise of :func:`rebuild_joint`); near theta = 0, d ~ r0 + r1 - r0 r1 theta^2 / (2 (r0 +
     r1)), so that is |theta| < sqrt(2 (r0 + r1) z sigma_d / (r0 r1)). There the chord cannot
-    tell the joint's sign; only the filter could carry it, by extrapolating the joint's rate
+    tell the joint's sign; the filter could carry it only by extrapolating the joint's rate
     through zero unseen: under acceleration a confident guess that can land on the mirror
     branch (off by twice the angle; up to 109 deg measured on accelerating motions), so the
-    pipeline takes the sign as lost instead."""
+    pipeline takes the filter's sign as lost and relies on the hint (the controller's
+    reference), if any."""
     L = cfg.link_lengths
     r0, r1 = scale * L[k - 1], scale * L[k]
     d = float(np.hypot(*(np.asarray(points[k + 1], float) - np.asarray(points[k - 1], float))))
@@ -379,7 +396,7 @@ def rebuild_joint(
     apart. The two intersections (+-theta, mirror images across the chord) are the two
     minima of ``(d(theta) - d_seen)^2 / sigma_d^2``; adding ``(theta - mu)^2 / var`` of the
     prior picks the branch (near the straight pose, where d hardly changes with theta, the
-    pipeline does not call this once the chord entered ``in_straight_zone``: the sign is lost).
+    pipeline calls this once the chord entered ``in_straight_zone`` only with a hint as prior).
     The MAP on a 0.05 deg grid over the joint's range is the angle; sigma is the posterior's
     RMS spread about it, which is large when the prior cannot tell the branches apart.
     sigma_d^2 = 2 sigma_c^2 + (rel_scale_sigma (r0 + r1))^2 (both neighbours' centroids,

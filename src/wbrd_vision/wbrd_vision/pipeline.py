@@ -7,18 +7,22 @@ differs from the printed algorithm and why). Per frame:
    last position (``tracking.window_factor`` x marker diameter); the previous chain
    assignment is kept and only re-checked against the link lengths.
 2. **Full frame** (first frame, tracking lost, a tracked assignment that no longer fits, or
-   every ``tracking.reacquire_every`` frames while a marker is missing): HSV detection on a
+   every ``tracking.reacquire_every`` frames while a marker is missing, at once when another
+   marker goes missing): HSV detection on a
    downscaled frame, refinement at full resolution, blob rejection, chain assignment.
 3. Undistortion of the 7 centroids and the optional plane homography (wbrd_vision.calibration).
 4. A single hidden interior marker is rebuilt from its two neighbours and the link lengths
-   (two-circle intersection, wbrd_vision.chain.rebuild_joint): the branch is the one the
-   joint's constant-velocity filter (chain.JointFilter, fed by every frame's angles) predicts.
-   Near the straight pose the intersection cannot tell the joint's sign: once the chord is in
-   that zone (chain.in_straight_zone) the sign counts as lost and the joint stays NaN until its
-   marker is seen again (carrying it through zero on the filter's rate landed on the mirror
-   branch under acceleration). Its joints are also NaN if the branches cannot be told apart or
-   the predicted 3-sigma error exceeds ``chain.rebuild_max_err_deg``; ``Measurement.rebuilt``
-   flags the markers rebuilt (the camera node reports them in diagnostics).
+   (two-circle intersection, wbrd_vision.chain.rebuild_joint). The branch is picked by a
+   Gaussian prior on the joint: the frame's ``hint`` (the controller's reference moved on to
+   the frame, sigma ``chain.hint_sigma_deg``; the issue's "gait's reference" choice) times
+   the joint's constant-velocity filter (chain.JointFilter, fed by every frame's angles)
+   while the filter's sign is trusted. Near the straight pose the intersection cannot tell the
+   joint's sign: once the chord is in that zone (chain.in_straight_zone) the filter's sign
+   counts as lost until the marker is seen again, and without a hint the joint stays NaN
+   (carrying it through zero on the filter's rate landed on the mirror branch under
+   acceleration). Its joints are also NaN if the predicted 3-sigma error exceeds
+   ``chain.rebuild_max_err_deg``; ``Measurement.rebuilt`` flags the markers rebuilt (the
+   camera node reports them in diagnostics).
 5. ``theta_j = side * wrap(T_{j+1} - T_j) - zero_offset_j``; a joint is valid only if both of
    its links are seen (or rebuilt) and fit the link lengths.
 """
@@ -28,7 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 from statistics import median
-from typing import List, Optional
+from typing import List, Optional, Tuple
 
 import numpy as np
 
@@ -40,6 +44,7 @@ from .chain import (
     decide_side,
     evaluate,
     fit_chain,
+    fuse_gaussians,
     in_straight_zone,
     joint_angles,
     rebuild_joint,
@@ -120,6 +125,7 @@ class MarkerPipeline:
         self._l_mean = float(np.mean(cfg.link_lengths))
         self._l_min = float(np.min(cfg.link_lengths))
         self.joints = JointFilter(cfg)  # joint angles over frames (rebuild prior)
+        self._hint: Optional[np.ndarray] = None  # this frame's hint, raw angles (process)
         self.reset()
 
     def reset(self) -> None:
@@ -135,15 +141,26 @@ class MarkerPipeline:
         self.side: Optional[int] = None
         self.since_full = 0
         self._incomplete_full = 0
+        self._full_seen = np.ones(N_MARKERS, bool)  # markers the last full search found
         self._track_ok = False
         self.frames = 0
         self.full_frames = 0
 
     # ------------------------------------------------------------------ API
-    def process(self, rgb) -> Measurement:
+    def process(self, rgb, hint=None) -> Measurement:
         """The measurement of one frame. Never raises: an unusable image (not HxWx3 uint8, too
         small) or an error inside a stage gives all-NaN angles with ``reason`` saying why, and
-        the tracker starts afresh on the next frame."""
+        the tracker starts afresh on the next frame.
+
+        ``hint``: optional (5,) joint angles (rad, the published convention; NaN = none for that
+        joint) where the joints are expected in this frame, e.g. the controller's reference
+        extrapolated to the capture time. It is used only when a hidden marker is rebuilt, as a
+        Gaussian prior of sigma ``chain.hint_sigma_deg`` on the rebuilt joint (see _finish)."""
+        self._hint = None
+        if hint is not None:
+            h = np.asarray(hint, float)
+            if h.shape == (5,) and np.isfinite(h).any():
+                self._hint = h + self.cfg.calibration.zero_offsets  # the raw angles the chain uses
         try:
             check_image(rgb)
         except ValueError as exc:
@@ -186,11 +203,14 @@ class MarkerPipeline:
                 m is not None
                 and not np.all(m.seen)
                 and (
-                    self._incomplete_full == 0 or self.since_full >= int(self.cfg.tracking["reacquire_every"])
+                    self._incomplete_full == 0
+                    or self.since_full >= int(self.cfg.tracking["reacquire_every"])
+                    or np.any(~m.seen & self._full_seen)
                 )
             ):
                 # a marker left its window (fast motion) or is hidden: search the same frame in
                 # full; while full searches keep missing it too (occlusion), only every N frames
+                # (but at once when another marker, one the last full search found, goes missing)
                 tracked = self._snapshot()
                 self._restore(before)
                 self.full_frames += 1
@@ -200,10 +220,12 @@ class MarkerPipeline:
                     self._restore(tracked)
                 else:
                     m = full
+                self._full_seen = full.seen.copy()
         if m is None:
             self.full_frames += 1
             m = self._full(rgb)
             self._incomplete_full = 0 if np.all(m.seen) else self._incomplete_full + 1
+            self._full_seen = m.seen.copy()
         return m
 
     def _snapshot(self):
@@ -328,6 +350,13 @@ class MarkerPipeline:
         index, pts, scale, res = options[order[0]]
         return ChainFit(points=pts, index=index, scale=scale, cost=fit.cost, residuals=res)
 
+    def _hint_prior(self, j: int) -> Optional[Tuple[float, float]]:
+        """(mean, variance) of joint j from this frame's hint (raw angles, rad), or None."""
+        h = self._hint
+        if h is None or not np.isfinite(h[j]):
+            return None
+        return float(h[j]), float(np.radians(self.cfg.chain["hint_sigma_deg"])) ** 2
+
     def _scale_prior(self, ref_area: Optional[float]) -> Optional[float]:
         if self.scale is not None:
             return self.scale
@@ -402,17 +431,23 @@ class MarkerPipeline:
                     continue  # a partly hidden neighbour's centroid is biased; the rebuild amplifies it
                 if k >= 2 and rebuilt[k - 2]:
                     continue  # joint k-1 would rest on two rebuilt markers: errors add up
+                j = k - 1
                 if in_straight_zone(work, k, fit.scale, cfg, rel, cs):
-                    self.branch_ok[k - 1] = False  # its sign is lost until the marker shows
-                if not self.branch_ok[k - 1]:
+                    self.branch_ok[j] = False  # the filter's sign is lost until the marker shows
+                own = self.joints.prior(j) if self.branch_ok[j] else None
+                prior = fuse_gaussians(own, self._hint_prior(j))
+                if prior is None:
                     continue
-                prior = self.joints.prior(k - 1)
                 p, theta, sigma = rebuild_joint(work, k, fit.scale, cfg, rel, cs, side, prior)
-                if p is not None and prior is not None:
+                if p is not None:
                     # the posterior as the filter's measurement of the hidden joint (even when
-                    # too uncertain to publish: it keeps the filter from drifting)
-                    self.joints.fuse_posterior(k - 1, theta, sigma**2, prior)
-                    prior_used[k - 1] = True
+                    # too uncertain to publish: it keeps the filter from drifting); without a
+                    # trusted filter prior (the hint alone) the joint's filter starts from it
+                    if own is not None:
+                        self.joints.fuse_posterior(j, theta, sigma**2, own)
+                    else:
+                        self.joints.restart(j, theta, sigma**2)
+                    prior_used[j] = True
                 if p is not None and 3.0 * np.degrees(sigma) <= cfg.chain["rebuild_max_err_deg"]:
                     work[k] = p
                     rebuilt[k] = True

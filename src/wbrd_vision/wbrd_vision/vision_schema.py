@@ -103,8 +103,15 @@ class ChainParams:
     rebuild_rate_deg: float = param("joint filter: sigma of a new joint's rate", "deg/frame", gt=0.0)
     rebuild_zero_sigma: float = param(
         "straight zone of a hidden joint: its neighbours' distance within this many sigma of "
-        "the straight pose's (the chord cannot tell the joint's sign: NaN until it is seen)",
+        "the straight pose's (the chord cannot tell the joint's sign: NaN until it is seen, "
+        "unless a hint is given)",
         "",
+        gt=0.0,
+    )
+    hint_sigma_deg: float = param(
+        "sigma of the hint (the controller's reference extrapolated to the frame) as a prior "
+        "of a rebuilt joint: the reference's tracking error plus its extrapolation",
+        "deg",
         gt=0.0,
     )
     centroid_sigma_px: float = param(
@@ -167,6 +174,13 @@ class VisionParams:
     overlay: bool = param("publish camera/overlay")
     method: str = param("marker pipeline", choices=tuple(m.value for m in VisionMethod))
     diagnostics_period: float = param("period of /diagnostics", "s", gt=0.0, le=60.0)
+    reference_hint: bool = param(
+        "take the controller's reference (extrapolated to the frame) as the prior of a rebuilt "
+        "hidden marker's joint"
+    )
+    reference_max_age: float = param(
+        "an older reference than this (frame stamp - reference stamp) is not used", "s", gt=0.0, le=10.0
+    )
     calibration_file: str = param(
         "params file written by wbrd_calibrate (overrides calibration.*); empty = none"
     )
