@@ -16,8 +16,17 @@ stamp_now() {
     | sha256sum | cut -d' ' -f1
 }
 STAMP="$(stamp_now)"
+compile_sources() {
+  # Byte-compile the project's own modules (editable installs: imported from src/). Python
+  # then loads them from __pycache__ instead of compiling every module at every process
+  # start, which it otherwise does where PYTHONDONTWRITEBYTECODE is set (~0.15 s per node or
+  # run on the 2-core box). Up-to-date files are skipped; an edited file is compiled again at
+  # the next set-up (until then Python compiles it from source, as before).
+  "$VENV/bin/python" -m compileall -q src >/dev/null 2>&1 || true
+}
 if [[ "${1:-}" != "--force" && -x "$VENV/bin/python" && -f "$VENV/.wbrd-stamp" \
       && "$(cat "$VENV/.wbrd-stamp")" == "$STAMP" ]]; then
+  compile_sources
   exit 0
 fi
 
@@ -35,5 +44,6 @@ echo "[setup] installing the wbrd Python packages (editable)" >&2
 args=()
 for pkg in src/wbrd_*; do [[ -f "$pkg/setup.py" ]] && args+=(-e "$pkg"); done
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation "${args[@]}"
+compile_sources
 echo "$STAMP" > "$VENV/.wbrd-stamp"
 echo "[setup] done: $(du -sh "$VENV" | cut -f1) in .venv" >&2

@@ -110,3 +110,34 @@ def test_roi_render_is_the_full_render(size):
         assert max(boxes) < 0.25, boxes  # what makes it fast: a small part of the frame
     finally:
         p.close()
+
+
+def test_robot_only_roi_is_the_full_scene_roi():
+    """Given the plant, the ROI is rendered robot-only in a mirror client and composited over
+    the background by depth: exactly the full-scene ROI render's pixels, at every pose, dolly
+    offset and pitch (bit for bit), and the mirror is actually used."""
+    from wbrd_sim.plant import Plant
+
+    params = load_sim_params()
+    p = Plant(params)
+    try:
+        fast, ref = Camera(params), Camera(params)
+        used = []  # per frame: composited robot-only (True) or fell back to the full scene
+        robot_only = fast._robot_only
+        fast._robot_only = lambda *a: used.append(robot_only(*a)) or used[-1]  # type: ignore[method-assign]
+        for pose in POSES_DEG + [[-70, 30, 85, -40, -60]]:
+            for pitch in (0.0, 0.2):
+                p.set_pose(np.deg2rad(pose), pitch=pitch)
+                for dx in (0.0, 0.3, 1.0):
+                    for c in (fast, ref):
+                        c.eye = [c._eye0[0] + dx] + c._eye0[1:]
+                        c.target = [c._target0[0] + dx] + c._target0[1:]
+                        c._look()
+                    a = fast.render(p.cid, None, p)
+                    np.testing.assert_array_equal(a, ref.render(p.cid), err_msg=f"{pose} {pitch} {dx}")
+        assert sum(used) >= 20, used  # of 30 frames (a depth tie falls back; some need a full render)
+        assert ref._mirror_cid is None  # no source: no private client kept
+        fast.close()
+        assert fast._mirror_cid is None
+    finally:
+        p.close()

@@ -93,7 +93,7 @@ def _run(domain, tmp_path, delay, silent=False, timeout="1.0"):
 
 
 def test_slow_controller_same_results_longer_wall(tmp_path):
-    fast, wall_fast = _run(71, tmp_path, 0.0)
+    fast, _ = _run(71, tmp_path, 0.0)
     slow, wall_slow = _run(72, tmp_path, 0.15)
     assert fast.answered >= TICKS and slow.answered >= TICKS  # (+1: the final t_N measurement)
     assert fast.missed() == 0 and slow.missed() == 0
@@ -104,8 +104,10 @@ def test_slow_controller_same_results_longer_wall(tmp_path):
     # the plant really moved under the stub's duties
     last = max(fast.truth)
     assert np.max(np.abs(fast.truth[last][:5])) > np.deg2rad(1.0)
-    # the slow stub costs >= its delay per tick in wall time
-    assert wall_slow > wall_fast + 0.5 * TICKS * 0.15
+    # lock-step: the twin waited for the slow stub at every tick, so the run took at least its
+    # delay per tick (a lower bound a loaded box cannot break; comparing with the fast run's
+    # wall time failed once when the fast run's start-up took 4.5 s at load 3)
+    assert wall_slow >= TICKS * 0.15
 
 
 def test_silent_controller_counts_missed_ticks(tmp_path):

@@ -27,10 +27,24 @@ client. The dolly moves along x only and a uniform axis-aligned slab that spans 
 along x looks the same from every x, so the background is re-used while every static body
 spans ``eye_x +- far tan(hfov / 2)``; otherwise (or for static meshes) frames are rendered
 in full.
+
+Robot-only ROI (speed, issue 11): rasterising the floor slab is ~60 % of an ROI render (its
+clipped triangles each cover the whole box), and the background already holds it. So when
+:meth:`Camera.render` is given the plant (``source``: ``cid``, ``body``, ``joints``, ``urdf``)
+and the robot is the only moving body, the box is rendered in a private *mirror* client that
+holds the same URDF alone (its base pose and joint angles copied from the plant each frame:
+the same link transforms) and composited over the background with TinyRenderer's own depth
+rule: a robot pixel wins where its depth is in front of the background's (the floor's) depth,
+the background stays elsewhere. Where a robot pixel's depth is within ``_DEPTH_TIE`` of the
+floor's (a surface touching the floor at a pixel centre, where rounding could decide) the
+frame falls back to the full-scene ROI render, so the pixels are those of the full-scene ROI
+render (checked frame for frame over whole runs).
 """
 
 from __future__ import annotations
 
+import os
+import tempfile
 from typing import Any, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
@@ -60,9 +74,13 @@ class Camera:
         self.roi = bool(cam.roi)
         self.roi_margin = float(cam.roi_margin)
         self._bg: Optional[np.ndarray] = None  # background (static scene), HxWx3
+        self._bg_depth: Optional[np.ndarray] = None  # its depth buffer, HxW float32
         self._bg_client: Optional[int] = None  # the client it was rendered for
         self._static: Optional[list] = None  # static bodies' visual shapes and bounds
         self._dynamic: list = []  # bodies rendered in the ROI
+        self._dyn_links: list = []  # (body, link indices) of those, for their bounds
+        self._mirror: Optional[Tuple[int, int, Any]] = None  # (client, body, source key)
+        self._mirror_cid: Optional[int] = None  # private client: background, then mirror
         self._top = self.near * float(np.tan(np.radians(self.fov) / 2.0))
         self._right = self._top * self.width / self.height
         self._eye0, self._target0 = list(cam.eye), list(cam.target)
@@ -75,6 +93,19 @@ class Camera:
     def _look(self) -> None:
         self.view = pb.computeViewMatrix(self.eye, self.target, [0, 0, 1])
         self._V = np.asarray(self.view, float).reshape(4, 4).T
+        self._PV = self._P @ self._V  # (what P @ V @ h evaluates first)
+
+    def close(self) -> None:
+        """Disconnect the private (background / mirror) client, if any."""
+        cid, self._mirror_cid, self._mirror = self._mirror_cid, None, None
+        if cid is not None and pb.isConnected(cid):
+            pb.disconnect(cid)
+
+    def __del__(self):  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:
+            pass
 
     @property
     def offset_x(self) -> float:
@@ -99,7 +130,7 @@ class Camera:
         """World points (N, 3) -> pixel coordinates (N, 2) as (u = column, v = row)."""
         pts = np.atleast_2d(np.asarray(points, float))
         h = np.hstack([pts, np.ones((len(pts), 1))])
-        clip = (self._P @ self._V @ h.T).T
+        clip = (self._PV @ h.T).T
         ndc = clip[:, :3] / clip[:, 3:4]
         # TinyRenderer samples pixel (x, y_up) at integer viewport coordinates and stores
         # row = H - 1 - y_up (measured: centroids of rendered discs match to ~0.1 px).
@@ -107,10 +138,14 @@ class Camera:
         v = (1.0 - ndc[:, 1]) * 0.5 * self.height - 1.0
         return np.stack([u, v], axis=1)
 
-    def render(self, client: int, rng: Optional[np.random.Generator] = None) -> np.ndarray:
+    def render(
+        self, client: int, rng: Optional[np.random.Generator] = None, source: Any = None
+    ) -> np.ndarray:
         """HxWx3 uint8 RGB of the scene in pybullet client ``client`` (TinyRenderer); with
-        ``camera.roi`` only the robot's box is rendered (module docstring), same pixels."""
-        img = self._render_roi(client) if self.roi else None
+        ``camera.roi`` only the robot's box is rendered (module docstring), same pixels.
+        ``source``: the plant whose robot is in ``client`` (``cid``, ``body``, ``joints``,
+        ``urdf``): lets the box be rendered robot-only (module docstring), same pixels."""
+        img = self._render_roi(client, source) if self.roi else None
         if img is None:
             img = self._tiny(client, self.width, self.height, self.proj)
         if self.noise_std > 0 and rng is not None:
@@ -136,19 +171,23 @@ class Camera:
         """Pixel rectangle (c0, c1, r0, r1) (half-open) holding every non-static body of
         ``client``: the union of its links' bounds + ``roi_margin``, projected; None if
         nothing of it is in front of the camera."""
-        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-        for b in self._dynamic:
-            for li in range(-1, pb.getNumJoints(b, physicsClientId=client)):
-                a, z = pb.getAABB(b, li, physicsClientId=client)
-                lo, hi = np.minimum(lo, a), np.maximum(hi, z)
-        if not np.all(np.isfinite(lo)):
+        # min / max are exact, so plain floats give the same box as numpy, cheaper (per frame)
+        inf = float("inf")
+        lx = ly = lz = inf
+        hx = hy = hz = -inf
+        aabb = pb.getAABB
+        for b, links in self._dyn_links:
+            for li in links:
+                a, z = aabb(b, li, physicsClientId=client)
+                lx, ly, lz = min(lx, a[0]), min(ly, a[1]), min(lz, a[2])
+                hx, hy, hz = max(hx, z[0]), max(hy, z[1]), max(hz, z[2])
+        if not (-inf < lx < inf and -inf < ly < inf and -inf < lz < inf):
             return None
-        lo, hi = lo - self.roi_margin, hi + self.roi_margin
-        corners = np.array(
-            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-        )
+        m = self.roi_margin
+        lx, ly, lz, hx, hy, hz = lx - m, ly - m, lz - m, hx + m, hy + m, hz + m
+        corners = np.array([[x, y, z] for x in (lx, hx) for y in (ly, hy) for z in (lz, hz)])
         h = np.hstack([corners, np.ones((8, 1))])
-        clip = (self._P @ self._V @ h.T).T
+        clip = (self._PV @ h.T).T
         if np.any(clip[:, 3] <= self.near):
             return None  # the box reaches behind the camera: render in full
         uv = self.project(corners)
@@ -160,15 +199,18 @@ class Camera:
             return (0, 0, 0, 0)
         return c0, c1, r0, r1
 
-    def _render_roi(self, client: int) -> Optional[np.ndarray]:
+    def _render_roi(self, client: int, source: Any = None) -> Optional[np.ndarray]:
         """The ROI render pasted on the background, or None where a full render is needed."""
         if self._bg_client != client:
-            self._bg, self._bg_client = None, client
+            self._bg, self._bg_depth, self._bg_client = None, None, client
+            self._mirror = None
             self._scan(client)
         if self._static is None or not self._background_valid():
             return None
         if self._bg is None:
             self._bg = self._render_background(client)
+            if source is None:
+                self.close()  # no robot-only mirror to keep the private client for
             if self._bg is None:
                 return None
         box = self.roi_box(client)
@@ -188,20 +230,96 @@ class Camera:
                 self.near,
                 self.far,
             )
-            img[r0:r1, c0:c1] = self._tiny(client, c1 - c0, r1 - r0, proj)
+            if source is None or not self._robot_only(img, source, c0, c1, r0, r1, proj):
+                img[r0:r1, c0:c1] = self._tiny(client, c1 - c0, r1 - r0, proj)
         return img
+
+    # a robot pixel this close to the floor's depth (normalised depth buffer, ~1e-7 per ulp
+    # at these depths; 1e-5 is ~0.3 mm along the ray here) is left to the full-scene render
+    _DEPTH_TIE = 1e-5
+
+    def _robot_only(self, img: np.ndarray, source: Any, c0: int, c1: int, r0: int, r1: int, proj) -> bool:
+        """Paste the box rendered robot-only in the mirror client over ``img`` (the
+        background) by depth; False (``img`` untouched) where that is not known to give the
+        full-scene ROI render's pixels: no mirror, or a robot pixel at the floor's depth."""
+        mirror = self._mirror_for(source)
+        if mirror is None:
+            return False
+        mc, mb = mirror
+        c, b = source.cid, source.body
+        pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
+        pb.resetBasePositionAndOrientation(mb, pos, orn, physicsClientId=mc)
+        for j, st in zip(source.joints, pb.getJointStates(b, source.joints, physicsClientId=c)):
+            pb.resetJointState(mb, j, st[0], 0.0, physicsClientId=mc)
+        w, h = c1 - c0, r1 - r0
+        _, _, rgba, depth, seg = pb.getCameraImage(
+            w,
+            h,
+            self.view,
+            proj,
+            shadow=0,
+            lightDirection=self.light,
+            renderer=pb.ER_TINY_RENDERER,
+            physicsClientId=mc,
+        )
+        # depth - background depth where the robot is, +inf elsewhere
+        gap = np.asarray(depth, np.float32).reshape(h, w) - self._bg_depth[r0:r1, c0:c1]
+        gap[np.asarray(seg).reshape(h, w) < 0] = np.inf
+        if np.abs(gap).min() <= self._DEPTH_TIE:
+            return False
+        front = (gap < 0)[:, :, None]
+        np.copyto(img[r0:r1, c0:c1], np.asarray(rgba, np.uint8).reshape(h, w, 4)[:, :, :3], where=front)
+        return True
+
+    def _mirror_for(self, source: Any) -> Optional[Tuple[int, int]]:
+        """(client, body) of the private mirror of ``source``'s robot: created once (in the
+        background's client, emptied) when the robot is the only moving body and the copy's
+        visual shapes equal the original's; else None."""
+        urdf = getattr(source, "urdf", None)
+        key = (source.cid, source.body, urdf)  # (a later plant may reuse a closed one's client id)
+        if self._mirror is not None and self._mirror[2] == key:
+            return self._mirror[:2] if self._mirror[0] >= 0 else None
+        self._mirror = (-1, -1, key)  # tried for this source: no mirror unless set below
+        if (
+            urdf is None
+            or self._mirror_cid is None
+            or self._bg_depth is None
+            or self._dynamic != [source.body]
+            or source.cid != self._bg_client
+        ):
+            return None
+        mc = self._mirror_cid
+        pb.resetSimulation(physicsClientId=mc)
+        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="wbrd_mirror_")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(urdf)
+            mb = pb.loadURDF(
+                path, useFixedBase=False, flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=mc
+            )
+        finally:
+            os.unlink(path)
+        same = [v[1:] for v in pb.getVisualShapeData(mb, physicsClientId=mc)] == [
+            v[1:] for v in pb.getVisualShapeData(source.body, physicsClientId=source.cid)
+        ]  # (v[0]: the body's id)
+        if not same or pb.getNumJoints(mb, physicsClientId=mc) != len(self._dyn_links[0][1]) - 1:
+            return None
+        self._mirror = (mc, mb, key)
+        return mc, mb
 
     _COPYABLE = (pb.GEOM_BOX, pb.GEOM_PLANE)
 
     def _scan(self, client: int) -> None:
         """Split the scene into static bodies (no joints, no mass: copied into the
         background) and the rest (rendered in the ROI). Static meshes etc.: no ROI."""
-        self._static, self._dynamic = [], []
+        self._static, self._dynamic, self._dyn_links = [], [], []
         for i in range(pb.getNumBodies(physicsClientId=client)):
             b = pb.getBodyUniqueId(i, physicsClientId=client)
             mass = pb.getDynamicsInfo(b, -1, physicsClientId=client)[0]
-            if pb.getNumJoints(b, physicsClientId=client) > 0 or mass > 0:
+            nj = pb.getNumJoints(b, physicsClientId=client)
+            if nj > 0 or mass > 0:
                 self._dynamic.append(b)
+                self._dyn_links.append((b, range(-1, nj)))
                 continue
             pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=client)
             for v in pb.getVisualShapeData(b, physicsClientId=client):
@@ -225,8 +343,14 @@ class Camera:
         return all(xr[0] <= x - half and xr[1] >= x + half for *_, xr in self._static or [])
 
     def _render_background(self, client: int) -> Optional[np.ndarray]:
-        """The static bodies alone, in a private DIRECT client, at the current pose."""
-        bc = pb.connect(pb.DIRECT)
+        """The static bodies alone, in a private DIRECT client, at the current pose (the
+        client is kept for the robot-only mirror, emptied first; its depth buffer too)."""
+        if self._mirror_cid is None or not pb.isConnected(self._mirror_cid):
+            self._mirror_cid = pb.connect(pb.DIRECT)  # (a new client is empty)
+        else:
+            pb.resetSimulation(physicsClientId=self._mirror_cid)
+        bc = self._mirror_cid
+        ok = False
         try:
             for geom, dims, lpos, lorn, rgba, pos, orn, _ in self._static or []:
                 if geom == pb.GEOM_BOX:
@@ -247,9 +371,23 @@ class Camera:
                         physicsClientId=bc,
                     )
                 pb.createMultiBody(0, -1, vis, basePosition=pos, baseOrientation=orn, physicsClientId=bc)
-            return self._tiny(bc, self.width, self.height, self.proj).copy()
+            _, _, rgba, depth, _ = pb.getCameraImage(
+                self.width,
+                self.height,
+                self.view,
+                self.proj,
+                shadow=0,
+                lightDirection=self.light,
+                renderer=pb.ER_TINY_RENDERER,
+                flags=pb.ER_NO_SEGMENTATION_MASK,
+                physicsClientId=bc,
+            )
+            self._bg_depth = np.asarray(depth, np.float32).reshape(self.height, self.width).copy()
+            ok = True
+            return np.asarray(rgba, np.uint8).reshape(self.height, self.width, 4)[:, :, :3].copy()
         finally:
-            pb.disconnect(bc)
+            if not ok:
+                self.close()
 
 
 _POSE_PLANT = None

@@ -7,7 +7,8 @@ Per tick k (t_k = k * period), as ``wbrd_sim.sim_node`` + ``wbrd_camera`` + ``wb
 
 1. the twin measures (``wbrd_sim.measure``: the frame through ``MarkerPipeline.process``
    in image mode, noisy ground truth otherwise), stamped t_k (the stamp's 1 ns rounding is
-   reproduced: the controller sees ``sec + nanosec * 1e-9``);
+   reproduced: the controller sees ``sec + nanosec * 1e-9``); the pipeline's hint is the
+   camera node's: the reference of tick k-1 moved on by its rate, x* + x_b* (t_k - t_{k-1});
 2. the controller node's callback: auto start on the first all-finite measurement, the
    anchor check with the board's sealed flags of the previous tick (``board/state`` is
    published after the actuation is applied, before the plant steps, so measurement k sees
@@ -28,22 +29,39 @@ prints progress on stderr and the run's summary as one JSON line.
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
+import gc
+import os
 import sys
-import time
-from dataclasses import dataclass
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
 
-import numpy as np
+# Run as the command (``wbrd_inprocess`` / ``python -m wbrd_sim.inprocess``), set before numpy
+# is imported:
+# * no cyclic garbage collection: importing numpy, OpenCV, the controller and the vision
+#   allocates many long-lived objects (~60 young-generation collections, ~50 ms of the
+#   start-up) and the loop makes no reference cycles (checked: gc.collect() after a run finds
+#   none); the process ends right after the run (main());
+# * one OpenBLAS thread unless the caller chose otherwise: the lock-step loop is one thread
+#   and its matrices are tiny (4x4, 2x2: never split over threads, same results), but idle
+#   OpenBLAS workers spin after each call (~0.25 s of CPU per walk, taken from a 2-core box).
+_COMMAND = __name__ == "__main__" or os.path.basename(sys.argv[0]) == "wbrd_inprocess"
+if _COMMAND:
+    gc.disable()
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from wbrd_common import config as cfg
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence  # noqa: E402
 
-from .camera import Camera
-from .measure import camera_noise_rad, joint_noise_rad, render_frame
-from .params import load_sim_params, merge
-from .plant import Plant
+import numpy as np  # noqa: E402
+
+from wbrd_common import config as cfg  # noqa: E402
+
+from .camera import Camera  # noqa: E402
+from .measure import camera_noise_rad, joint_noise_rad, render_frame  # noqa: E402
+from .params import load_sim_params, merge  # noqa: E402
+from .plant import Plant  # noqa: E402
 
 OUTCOMES = ("done", "safe_stop", "timeout")
 
@@ -153,11 +171,16 @@ def run(
     if on_core is not None:
         on_core(core)
     plant = Plant(params)
+    camera: Optional[Camera] = None
     try:
         c = plant.cfg
         image = c.measurement == "image"
         camera = Camera(params) if image else None
-        pipe = MarkerPipeline(VisionConfig.from_params(cfg.load_node_params(VISION_NODE))) if image else None
+        vparams = cfg.load_node_params(VISION_NODE)
+        pipe = MarkerPipeline(VisionConfig.from_params(vparams)) if image else None
+        # the camera node's hint: the last reference (t, x*, x_b*) moved on to the frame
+        use_hint, hint_age = bool(vparams["reference_hint"]), float(vparams["reference_max_age"])
+        last_ref: Optional[tuple] = None
         rng = np.random.default_rng(plant.seed + 1)  # the twin's measurement stream
         jnoise, cnoise = joint_noise_rad(c), camera_noise_rad(c)
         period, latency = plant.robot.control_period, c.latency
@@ -171,10 +194,14 @@ def run(
         for k in range(max_ticks):
             t = k * period
             q, _, _ = plant.joint_state()
+            tc = _stamp_time(t)
             if image:
+                hint = None
+                if use_hint and last_ref is not None and 0.0 < tc - last_ref[0] <= hint_age:
+                    hint = last_ref[1] + last_ref[2] * (tc - last_ref[0])
                 y = np.asarray(
                     pipe.process(  # type: ignore[union-attr]  # (image mode: a pipeline)
-                        render_frame(plant, camera, rng, cnoise)
+                        render_frame(plant, camera, rng, cnoise), hint=hint
                     ).angles,
                     float,
                 )
@@ -182,7 +209,6 @@ def run(
                     y = np.full(5, np.nan)
             else:
                 y = q + (rng.normal(0.0, jnoise, 5) if jnoise > 0 else 0.0)
-            tc = _stamp_time(t)
             if not started and np.all(np.isfinite(y)):
                 started = core.start_gait() is None
             sup = core.sup
@@ -191,6 +217,8 @@ def run(
             try:
                 res = core.step(tc, y, contact, steady=tc)
                 duty, pumps, refx = res.duty, res.pumps, res.reference[0]
+                xb = np.asarray(res.reference[1], float)
+                last_ref = (tc, np.asarray(refx, float), np.where(np.isfinite(xb), xb, 0.0))
             except Exception as exc:  # noqa: BLE001 - as the node: safe stop, keep the record
                 sup.fault(tc, f"controller step failed: {exc}")
                 duty, pumps, refx = np.zeros(5), sup.pumps, np.full(5, np.nan)
@@ -242,6 +270,8 @@ def run(
             violations=int(np.count_nonzero(np.any((q_arr < lo) | (q_arr > hi), axis=1))),
         )
     finally:
+        if camera is not None:
+            camera.close()
         plant.close()
 
 
@@ -274,6 +304,26 @@ def plot(result: RunResult, path) -> None:
 
 
 def main(argv=None) -> int:
+    """The ``wbrd_inprocess`` command. Run as the command (the console script, or
+    ``python -m wbrd_sim.inprocess``) the process ends right after its output is flushed,
+    skipping the interpreter's teardown of pybullet / OpenCV / numpy (~0.1 s of a ~1 s run;
+    every client is already disconnected and nothing is left to write), unless a profiler or
+    tracer (coverage) is installed."""
+    code = _main(argv)
+    if argv is None and os.path.basename(sys.argv[0]) == "wbrd_inprocess":
+        _exit_now(code)
+    return code
+
+
+def _exit_now(code: int) -> None:
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if sys.getprofile() is None and sys.gettrace() is None:  # (profilers, coverage: let them write)
+        os._exit(code)
+    raise SystemExit(code)
+
+
+def _main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="wbrd_inprocess", description=__doc__.splitlines()[0])
     ap.add_argument("--controller", choices=("hadrc", "pd", "pid"), default="hadrc")
     ap.add_argument("--cycles", type=int, default=1)
@@ -303,4 +353,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    _exit_now(main())

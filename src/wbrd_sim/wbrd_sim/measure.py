@@ -23,14 +23,14 @@ def render_frame(plant, camera, rng: np.random.Generator, angle_noise: float) ->
     noise ``angle_noise`` rad (0 = none; the plant's state is restored bit for bit)."""
     camera.follow(plant.marker_points())  # dolly mode: keep the chain in view
     if angle_noise <= 0:
-        return camera.render(plant.cid, rng)
+        return camera.render(plant.cid, rng, plant)
     c, b = plant.cid, plant.body
     states = pb.getJointStates(b, plant.joints, physicsClientId=c)
     noise = rng.normal(0.0, angle_noise, len(plant.joints))
     for j, s, n in zip(plant.joints, states, noise):
         pb.resetJointState(b, j, s[0] + float(n), s[1], physicsClientId=c)
     try:
-        return camera.render(c, rng)
+        return camera.render(c, rng, plant)
     finally:
         for j, s in zip(plant.joints, states):
             pb.resetJointState(b, j, s[0], s[1], physicsClientId=c)

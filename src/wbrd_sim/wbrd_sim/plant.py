@@ -145,6 +145,7 @@ class Plant:
             link_lengths=self.lengths,
             rotor_inertia=[self.robot.motor.reflected_inertia] * 5,
         )
+        self.urdf = urdf  # the camera's robot-only mirror loads the same file
         fd, path = tempfile.mkstemp(suffix=".urdf", prefix="wbrd_twin_")
         try:
             with os.fdopen(fd, "w") as fh:
@@ -159,6 +160,8 @@ class Plant:
         finally:
             os.unlink(path)
         self.joints = list(range(5))  # pybullet joint index = body joint - 1
+        self._links = list(range(5))  # link_2..link_6 (pybullet link index = joint index)
+        self._base_inv: Optional[Tuple[Any, Any]] = None  # base's inverse inertial frame (link_frames)
         self.end_links = (-1, 4)  # link_1 = base, link_6 = child of joint_5
         for li in range(-1, 5):
             pb.changeDynamics(
@@ -467,8 +470,9 @@ class Plant:
         """Contract ``contact`` layout: [rear_on_floor, front_on_floor, rear_N, front_N]."""
         out_on, out_f = [], []
         for k in (REAR, FRONT):
-            f = self.floor_force(k) + float(self._pump_reaction(k)[2])
-            on = self._pump_cid[k] is not None or self.floor_force(k) > self.contact_threshold
+            floor = self.floor_force(k)
+            f = floor + float(self._pump_reaction(k)[2])
+            on = self._pump_cid[k] is not None or floor > self.contact_threshold
             out_on.append(1.0 if on else 0.0)
             out_f.append(f)
         return out_on + out_f
@@ -484,13 +488,16 @@ class Plant:
         out = []
         c, b = self.cid, self.body
         pos, orn = pb.getBasePositionAndOrientation(b, physicsClientId=c)
-        # base: the URDF frame is the COM frame shifted back by the inertial origin.
-        dyn = pb.getDynamicsInfo(b, -1, physicsClientId=c)
-        inv_p, inv_o = pb.invertTransform(dyn[3], dyn[4])
+        # base: the URDF frame is the COM frame shifted back by the inertial origin (fixed).
+        inv = self._base_inv
+        if inv is None:
+            dyn = pb.getDynamicsInfo(b, -1, physicsClientId=c)
+            inv = self._base_inv = pb.invertTransform(dyn[3], dyn[4])
+        inv_p, inv_o = inv
         p0, o0 = pb.multiplyTransforms(pos, orn, inv_p, inv_o)
         out.append((np.array(p0), np.array(pb.getMatrixFromQuaternion(o0)).reshape(3, 3)))
-        for li in range(5):
-            s = pb.getLinkState(b, li, computeForwardKinematics=1, physicsClientId=c)
+        # one forward-kinematics pass for the five links (same values as one call per link)
+        for s in pb.getLinkStates(b, self._links, computeForwardKinematics=1, physicsClientId=c):
             out.append((np.array(s[4]), np.array(pb.getMatrixFromQuaternion(s[5])).reshape(3, 3)))
         return out
 
