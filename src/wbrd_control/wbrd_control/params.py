@@ -189,7 +189,7 @@ _ROBOT_SECTIONS = frozenset(f.name for f in dataclasses.fields(RobotParams))
 # Keys added after bags were first recorded, with the value that reproduces what the
 # controller did before the key existed: a bag's recorded parameters lack them, and re-drive
 # (wbrd_bag.redrive) fills them from here, not from today's defaults.
-BEFORE_KEY_EXISTED: Dict[str, Any] = {"hadrc.error_source": "measurement"}
+BEFORE_KEY_EXISTED: Dict[str, Any] = {"hadrc.error_source": "measurement", "executor": "single"}
 
 
 def with_missing_keys(values: Mapping[str, Any]) -> Tuple[Dict[str, Any], List[str]]:
