@@ -156,8 +156,9 @@ def run(
     before the first tick (instrumentation for analysis)."""
     from wbrd_control.controller import WbrdController
     from wbrd_control.modes import SupervisorState
+    from wbrd_vision.hint import ReferenceHint
     from wbrd_vision.params import NODE_NAME as VISION_NODE
-    from wbrd_vision.params import VisionConfig
+    from wbrd_vision.params import VisionConfig, vision_config
     from wbrd_vision.pipeline import MarkerPipeline
 
     wall0 = time.perf_counter()
@@ -178,9 +179,8 @@ def run(
         camera = Camera(params) if image else None
         vparams = cfg.load_node_params(VISION_NODE)
         pipe = MarkerPipeline(VisionConfig.from_params(vparams)) if image else None
-        # the camera node's hint: the last reference (t, x*, x_b*) moved on to the frame
-        use_hint, hint_age = bool(vparams["reference_hint"]), float(vparams["reference_max_age"])
-        last_ref: Optional[tuple] = None
+        vnode = vision_config(vparams)
+        hint = ReferenceHint(vnode.reference_max_age)  # the camera node's, fed the same way
         rng = np.random.default_rng(plant.seed + 1)  # the twin's measurement stream
         jnoise, cnoise = joint_noise_rad(c), camera_noise_rad(c)
         period, latency = plant.robot.control_period, c.latency
@@ -196,12 +196,9 @@ def run(
             q, _, _ = plant.joint_state()
             tc = _stamp_time(t)
             if image:
-                hint = None
-                if use_hint and last_ref is not None and 0.0 < tc - last_ref[0] <= hint_age:
-                    hint = last_ref[1] + last_ref[2] * (tc - last_ref[0])
                 y = np.asarray(
                     pipe.process(  # type: ignore[union-attr]  # (image mode: a pipeline)
-                        render_frame(plant, camera, rng, cnoise), hint=hint
+                        render_frame(plant, camera, rng, cnoise), hint=hint.at(tc)
                     ).angles,
                     float,
                 )
@@ -217,8 +214,8 @@ def run(
             try:
                 res = core.step(tc, y, contact, steady=tc)
                 duty, pumps, refx = res.duty, res.pumps, res.reference[0]
-                xb = np.asarray(res.reference[1], float)
-                last_ref = (tc, np.asarray(refx, float), np.where(np.isfinite(xb), xb, 0.0))
+                if vnode.reference_hint:
+                    hint.update(tc, refx, res.reference[1])
             except Exception as exc:  # noqa: BLE001 - as the node: safe stop, keep the record
                 sup.fault(tc, f"controller step failed: {exc}")
                 duty, pumps, refx = np.zeros(5), sup.pumps, np.full(5, np.nan)

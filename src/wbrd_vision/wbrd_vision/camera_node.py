@@ -34,6 +34,7 @@ from rclpy.time import Time
 from wbrd_common import ros as wros
 from wbrd_common.config import ConfigError, load_param_file, merge
 
+from .hint import ReferenceHint
 from .literal import literal_angles
 from .params import NODE_NAME, VisionConfig, vision_config
 from .pipeline import MarkerPipeline
@@ -60,9 +61,7 @@ class CameraNode(Node):
         self.pub_overlay = wros.create_pub(self, "camera/overlay") if v.overlay else None
         self.pub_diag = wros.create_pub(self, "/diagnostics")
         self.source_kind = v.source
-        # the controller's last reference: (stamp s, x*, x_b*), the prior of a rebuilt joint
-        self._ref: Optional[tuple] = None
-        self.ref_max_age = float(v.reference_max_age)
+        self.hint = ReferenceHint(v.reference_max_age)  # the prior of a rebuilt joint
         if v.reference_hint:
             self.sub_ref = wros.create_sub(self, "reference", self._on_reference)
         self.src = None
@@ -121,27 +120,13 @@ class CameraNode(Node):
         self._handle(rgb, msg.header)
 
     def _on_reference(self, msg) -> None:
-        t = wros.stamp_to_sec(msg.header.stamp)
-        if self._ref is not None and t <= self._ref[0]:
-            return  # out of order or repeated
         try:
             x = wros.joint_arrays(msg, "position")
             xb = wros.joint_arrays(msg, "velocity")
         except wros.ContractError as exc:
             self._error(f"reference ignored: {exc}")
             return
-        self._ref = (t, x, np.where(np.isfinite(xb), xb, 0.0))
-
-    def _hint(self, header) -> Optional[np.ndarray]:
-        """Where the joints are expected at this frame: the last reference (from an earlier
-        frame) moved on by its rate, x* + x_b* (t_frame - t_ref); None without a recent one."""
-        if self._ref is None:
-            return None
-        t_ref, x, xb = self._ref
-        dt = wros.stamp_to_sec(header.stamp) - t_ref
-        if not 0.0 < dt <= self.ref_max_age:
-            return None
-        return x + xb * dt
+        self.hint.update(wros.stamp_to_sec(msg.header.stamp), x, xb)
 
     def _on_timer(self) -> None:
         fr = self.src.read()
@@ -166,7 +151,9 @@ class CameraNode(Node):
                 if self.method is VisionMethod.LITERAL:
                     angles = literal_angles(rgb, self.cfg)[0]
                 else:
-                    m = self.pipe.process(rgb, hint=self._hint(header))  # never raises: NaN + reason
+                    m = self.pipe.process(
+                        rgb, hint=self.hint.at(wros.stamp_to_sec(header.stamp))
+                    )  # never raises: NaN + reason
                     angles = m.angles
                     self._reason = m.reason
                     self.n_rebuilt += int(np.count_nonzero(m.rebuilt))
@@ -228,7 +215,7 @@ class CameraNode(Node):
             "last_error": self._last_error,
             "last_reason": self._reason,  # why joints were NaN in the last frame
             "reconstructed_markers": self.n_rebuilt,  # rebuilt hidden markers this period
-            "reference_hint": self._ref is not None,  # a controller reference has arrived
+            "reference_hint": self.hint.known,  # a controller reference has arrived
             "white_balance": " ".join(f"{g:.3f}" for g in self.pipe.seg.gains),
         }
         if n == 0:
