@@ -14,11 +14,21 @@ reply read back (this process <-> the board thread). Target: median <= 5 ms.
 While it waits for the answer this process only waits on the board's condition variable
 (its node has nothing to receive): spinning an executor here would hold the GIL the board's
 thread needs to read the pty, adding this process's own contention to the figure (it was
-about 1-2 ms of the p99 before). Profile of the path (temporary timestamps in the nodes, 300
-measurements, 2-core box at load ~1): measurement published -> controller callback 1.3 ms,
-controller step + actuation published 0.9 ms, -> bridge callback 0.5-1.0 ms, bridge
-callback -> frame written 0.4 ms, -> board applies 0.35 ms (medians). The executor wake-ups
-of the two Python nodes (DDS -> rclpy callback) are half of it.
+about 1-2 ms of the p99 before). The measurement message is built first and stamped right
+before it is published, so the figure starts at publication, as the stamp says (until 16 Dec
+the stamp was taken before building the JointState, which counted ~0.15 ms of this stand-in's
+own cold-cache work in the figure).
+
+Profile of the path (temporary timestamps in the nodes, 300 measurements, 2-core box at load
+~0.6, medians): measurement published -> controller callback 1.1-1.25 ms, controller callback
+-> actuation published 1.2-1.3 ms (joint_states -> array 0.11, controller step 0.55, message
++ publish 0.5), -> bridge callback 0.7-0.9 ms, bridge callback -> frame written 0.25 ms, ->
+board applies 0.3 ms. On this VM every process runs on a cold cache after sleeping for a
+control period: the idle controller step takes 12 us back to back and 300-550 us as the first
+work after a 50 ms sleep, so the path's cost is the Python it executes; the actuation
+message, its checks and the frame codec are plain Python over five numbers for that reason
+(numpy's per-call overhead, cold, was ~0.5 ms in the controller's message and ~0.3 ms in the
+bridge), and the CRC is the standard library's C one (``binascii.crc_hqx``).
 
 Prints progress on stderr and, as the LAST line of stdout, one JSON object:
 measurement_to_board_ms_median, measurement_to_board_ms_p99, serial_rtt_ms_median (+ counts).
@@ -111,9 +121,11 @@ def main() -> int:
             while time.monotonic() < next_t:
                 ex.spin_once(timeout_sec=max(0.0, next_t - time.monotonic()))
             next_t += period
+            msg = wros.joint_state(None, position=q)  # built first: the stamp is the publication's
             mark = board.mark()
             now = time.time()
-            pub.publish(wros.joint_state(wros.sec_to_stamp(now), position=q))
+            msg.header.stamp = wros.sec_to_stamp(now)
+            pub.publish(msg)
             f = board.wait_answer(mark, 1.0)
             if f is not None and i >= 10:
                 lat.append((f.wall - now) * 1e3)

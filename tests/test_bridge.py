@@ -5,6 +5,7 @@ import binascii
 import math
 import time
 
+import numpy as np
 import pytest
 
 from graph_util import NodeProcess, board_emulator, node_args, wait_for
@@ -22,10 +23,22 @@ from wbrd_bridge.protocol import (
 from wbrd_common import ros as wros
 
 
+def _crc_bitwise(data: bytes, crc: int = 0xFFFF) -> int:
+    """CRC-16/CCITT-FALSE bit by bit, as the firmware computes it."""
+    for b in data:
+        crc ^= b << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return crc
+
+
 def test_crc_is_ccitt_false():
     assert crc16_ccitt(b"123456789") == 0x29B1  # the catalogue check value
-    data = bytes(range(40))
-    assert crc16_ccitt(data) == binascii.crc_hqx(data, 0xFFFF)
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 2, 9, 13, 40, 255):
+        data = bytes(rng.integers(0, 256, n, dtype=np.uint8))
+        assert crc16_ccitt(data) == _crc_bitwise(data)
+        assert crc16_ccitt(data, 0x1D0F) == _crc_bitwise(data, 0x1D0F)  # a running CRC
 
 
 def test_command_frame_is_byte_exact():
@@ -42,6 +55,24 @@ def test_command_frame_is_byte_exact():
 def test_bad_duty_is_refused(duty):
     with pytest.raises(ProtocolError):
         encode_command(duty, (1, 1), 0)
+
+
+def test_duty_bytes_round_half_to_even_like_numpy():
+    """|u| rounds as numpy's rint (half to even); the direction bit is set for u > 0 only
+    when the rounded magnitude is non-zero; arrays, lists and tuples give the same frame."""
+    rng = np.random.default_rng(11)
+    cases = [np.array([0.5, 1.5, 2.5, -0.5, -2.5]), np.array([254.5, -254.5, 0.4, -0.4, 255.0])]
+    cases += [rng.uniform(-255, 255, 5) for _ in range(200)]
+    for d in cases:
+        mag = np.rint(np.abs(d)).astype(int)
+        direction = sum(1 << j for j in range(5) if d[j] > 0 and mag[j] > 0)
+        body = bytes([0x01, 3, *mag.tolist(), direction, 0b11, 0x01])
+        for form in (d, d.tolist(), tuple(d.tolist())):
+            assert encode_command(form, (1, 1), 3) == b"\xa5\x5a" + body + _crc_bitwise(body).to_bytes(
+                2, "big"
+            )
+    with pytest.raises(ProtocolError):
+        encode_command([[1], 0, 0, 0, 0], (1, 1), 0)
 
 
 def test_decoder_resyncs_and_rejects_corrupt_frames():

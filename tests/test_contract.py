@@ -79,6 +79,24 @@ def test_actuation_message_round_trip():
     assert wros.actuation_arrays(msg)[0].tolist() == [0] * 5  # disabled: every PWM off
 
 
+def test_actuation_rounding_is_numpys_rint_on_any_sequence():
+    """The plain-Python conversion rounds as numpy's rint (half to even) and clips at the
+    PWM limit, for lists, tuples and arrays; nested or non-numeric duties are refused."""
+    from wbrd_common import ros as wros
+
+    stamp = wros.sec_to_stamp(0.5)
+    rng = np.random.default_rng(7)
+    cases = [np.array([0.5, 1.5, 2.5, -0.5, -2.5]), np.array([255.4, -255.5, 254.5, 0.49, -0.51])]
+    cases += [rng.uniform(-255.5, 255.5, 5) for _ in range(200)]
+    for d in cases:
+        expect = np.clip(np.rint(d), -255, 255).astype(int).tolist()
+        for form in (d, d.tolist(), tuple(d.tolist())):
+            assert wros.actuation_msg(stamp, form, (1, 1)).duty.tolist() == expect
+    for bad in ([[1, 2], 0, 0, 0, 0], ["a", 0, 0, 0, 0], 5, [0, 0, 0, 0, 255.6], [0, 0, 0, 0, np.inf]):
+        with pytest.raises(wros.ContractError):
+            wros.actuation_msg(stamp, bad, (1, 1))
+
+
 def test_joint_numbering_and_executables():
     assert contract.JOINT_NAMES == ("joint_1", "joint_2", "joint_3", "joint_4", "joint_5")
     exes = [e for v in contract.EXECUTABLES.values() for e in v]

@@ -45,7 +45,6 @@ from __future__ import annotations
 import time
 from typing import Any, Dict, Optional
 
-import numpy as np
 import serial
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
@@ -76,7 +75,7 @@ class Bridge(LifecycleNode):
         p, _ = wros.declare_typed(self, BridgeParams)
         self.cfg: BridgeParams = p
         self.port_name = p.port
-        self.flip = np.array([-1.0 if f else 1.0 for f in p.direction_flip])  # contract <-> board duty
+        self.flip = tuple(-1.0 if f else 1.0 for f in p.direction_flip)  # contract <-> board duty
         self.port: Optional[serial.SerialBase] = None
         self.health = LinkHealth(
             HealthConfig(p.seq_stuck_frames, p.frame_error_limit, p.error_window, p.healthy_reports)
@@ -220,17 +219,17 @@ class Bridge(LifecycleNode):
             self._send_safe()
             return
         try:
-            duty, pumps, enable = wros.actuation_arrays(msg)
+            duty, pumps, enable = wros.actuation_values(msg)
             duty = check_duty(duty)
             check_actuation(duty, pumps)
             seq = self._next_seq()
-            frame = encode_command(duty * self.flip, pumps, seq, enable=enable)
+            frame = encode_command([d * f for d, f in zip(duty, self.flip)], pumps, seq, enable=enable)
         except (ProtocolError, wros.ContractError) as exc:
             self.refused += 1
             self.get_logger().error(f"refused actuation ({exc}): sending the safe frame")
             self._send_safe()
             return
-        self.duty = [float(d) for d in duty]
+        self.duty = duty
         self.pumps = pumps
         self.last_command = time.monotonic()
         self.safe = not enable

@@ -49,10 +49,10 @@ The golden vectors in firmware/test/golden_frames.txt (written by
 
 from __future__ import annotations
 
+import binascii
+import math
 from dataclasses import dataclass
 from typing import List, Sequence, Tuple, Union
-
-import numpy as np
 
 from wbrd_common.contract import DUTY_MAX, N_JOINTS  # 8-bit PWM, 5 joints
 
@@ -76,12 +76,10 @@ class ProtocolError(ValueError):
 
 
 def crc16_ccitt(data: bytes, crc: int = 0xFFFF) -> int:
-    """CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF, no reflection, no final xor."""
-    for b in data:
-        crc ^= b << 8
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
-    return crc
+    """CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF, no reflection, no final xor (the
+    standard library's ``binascii.crc_hqx`` is exactly this CRC, in C; the firmware computes
+    it bit by bit; tests/test_bridge.py checks this one against a bit-by-bit reference)."""
+    return binascii.crc_hqx(bytes(data), crc)
 
 
 def make_frame(body: bytes) -> bytes:
@@ -115,16 +113,20 @@ class Telemetry:
     rejected: int  # valid-CRC frames refused (reserved bits, sequence, stale), mod 256
 
 
-def check_duty(duty: Sequence[float]) -> np.ndarray:
-    """Signed duty per joint as an array; ProtocolError for a wrong length, NaN/inf or
-    |duty| > 255."""
-    d = np.asarray(duty, dtype=float)
-    if d.shape != (N_JOINTS,):
-        raise ProtocolError(f"need {N_JOINTS} duties, got {d.shape}")
-    if not np.all(np.isfinite(d)):
-        raise ProtocolError(f"duty contains NaN/inf (or a missing joint): {d.tolist()}")
-    if np.any(np.abs(d) > DUTY_MAX):
-        raise ProtocolError(f"|duty| > {DUTY_MAX}: {d.tolist()}")
+def check_duty(duty: Sequence[float]) -> List[float]:
+    """Signed duty per joint as N_JOINTS Python floats; ProtocolError for a wrong length,
+    NaN/inf or |duty| > 255. (Plain Python: five numbers on the bridge's hot path, where
+    numpy's per-call overhead on a cold cache dominated.)"""
+    try:
+        d = [float(v) for v in duty]
+    except (TypeError, ValueError):
+        raise ProtocolError(f"need {N_JOINTS} numeric duties, got {duty!r}") from None
+    if len(d) != N_JOINTS:
+        raise ProtocolError(f"need {N_JOINTS} duties, got {len(d)}")
+    if not all(math.isfinite(v) for v in d):
+        raise ProtocolError(f"duty contains NaN/inf (or a missing joint): {d}")
+    if any(abs(v) > DUTY_MAX for v in d):
+        raise ProtocolError(f"|duty| > {DUTY_MAX}: {d}")
     return d
 
 
@@ -134,11 +136,12 @@ def _check_pumps(pumps: Sequence[int]) -> int:
     return (int(pumps[0]) & 1) | ((int(pumps[1]) & 1) << 1)
 
 
-def _duty_bytes(d: np.ndarray) -> List[int]:
-    """Signed duty -> [|u| j1..j5, direction bits] (direction 1 for u > 0 only)."""
-    mag = np.rint(np.abs(d)).astype(int)
+def _duty_bytes(d: Sequence[float]) -> List[int]:
+    """Signed duty -> [|u| j1..j5, direction bits] (direction 1 for u > 0 only; |u| rounds
+    half to even, as numpy's rint)."""
+    mag = [int(round(abs(v))) for v in d]
     direction = sum(1 << j for j in range(N_JOINTS) if d[j] > 0 and mag[j] > 0)
-    return [*mag.tolist(), direction]
+    return [*mag, direction]
 
 
 def _signed_duty(mag: bytes, direction: int) -> Tuple[int, ...]:

@@ -66,11 +66,13 @@ def create_sub(node, topic: str, callback: Callable, raw: bool = False):
 
 # ---------------------------------------------------------------- JointState helpers
 def joint_state(stamp, position=None, velocity=None, effort=None):
-    """A JointState in body numbering (joint_1..joint_5); None fields stay empty."""
+    """A JointState in body numbering (joint_1..joint_5); None fields stay empty (a None
+    stamp too: the caller stamps it at publication)."""
     from sensor_msgs.msg import JointState
 
     msg = JointState()
-    msg.header.stamp = stamp
+    if stamp is not None:
+        msg.header.stamp = stamp
     msg.name = list(contract.JOINT_NAMES)
     if position is not None:
         msg.position = [float(x) for x in position]
@@ -107,41 +109,70 @@ def joint_arrays(msg, field: str = "position") -> np.ndarray:
 
 
 # ---------------------------------------------------------------- wbrd_interfaces helpers
+def _duty_values(duty, limit: float) -> Optional[list]:
+    """``duty`` as N_JOINTS Python floats, each finite and within +-``limit``; None if not.
+
+    Plain Python on purpose: these five numbers sit on the measurement -> board path, and
+    numpy's per-call overhead on a cold cache (the first calls after a process slept for a
+    control period) cost ~0.5 ms per message there (benchmarks/hil_latency.py)."""
+    try:
+        d = [float(v) for v in duty]
+    except (TypeError, ValueError):
+        return None
+    if len(d) != contract.N_JOINTS or not all(math.isfinite(v) and abs(v) <= limit for v in d):
+        return None
+    return d
+
+
+def _shown(values) -> Any:
+    """``values`` as a list for an error message (whatever it is)."""
+    if isinstance(values, np.ndarray):
+        return values.tolist()
+    try:
+        return list(values)
+    except TypeError:
+        return values
+
+
 def actuation_msg(stamp, duty, pumps, enable: bool = True):
-    """wbrd_interfaces/Actuation: signed duty per joint (rounded to counts, body numbering),
-    pumps (rear, front) as 0/1, enable. ContractError if the duty breaks the contract."""
+    """wbrd_interfaces/Actuation: signed duty per joint (rounded to counts, half to even as
+    numpy's rint; body numbering), pumps (rear, front) as 0/1, enable. ContractError if the
+    duty is not N_JOINTS finite values within [-DUTY_MAX, DUTY_MAX] once rounded."""
     from wbrd_interfaces.msg import Actuation
 
-    d = np.asarray(duty, dtype=float)
-    if (
-        d.shape != (contract.N_JOINTS,)
-        or not np.all(np.isfinite(d))
-        or np.any(np.abs(d) > contract.DUTY_MAX + 0.5)
-    ):
+    d = _duty_values(duty, contract.DUTY_MAX + 0.5)
+    if d is None:
         raise ContractError(
             f"actuation duty must be {contract.N_JOINTS} finite values in "
-            f"[-{contract.DUTY_MAX}, {contract.DUTY_MAX}], got {d.tolist()}"
+            f"[-{contract.DUTY_MAX}, {contract.DUTY_MAX}], got {_shown(duty)}"
         )
+    m = contract.DUTY_MAX
     msg = Actuation()
     msg.header.stamp = stamp
-    msg.duty = [int(v) for v in np.clip(np.rint(d), -contract.DUTY_MAX, contract.DUTY_MAX)]
+    msg.duty = [max(-m, min(m, int(round(v)))) for v in d]
     msg.rear_pump, msg.front_pump = bool(pumps[contract.PUMP_REAR]), bool(pumps[contract.PUMP_FRONT])
     msg.enable = bool(enable)
     return msg
 
 
-def actuation_arrays(msg) -> Tuple[np.ndarray, Tuple[int, int], bool]:
-    """(duty as floats, (rear, front) pumps as 0/1, enable); a disabled actuation has duty 0.
-    ContractError for a duty outside [-255, 255]."""
-    d = np.asarray(msg.duty, dtype=float)
-    if d.shape != (contract.N_JOINTS,) or np.any(np.abs(d) > contract.DUTY_MAX):
-        raise ContractError(
-            f"actuation duty outside [-{contract.DUTY_MAX}, {contract.DUTY_MAX}]: {d.tolist()}"
-        )
+def actuation_values(msg) -> Tuple[Tuple[float, ...], Tuple[int, int], bool]:
+    """(duty as N_JOINTS Python floats, (rear, front) pumps as 0/1, enable); a disabled
+    actuation has duty 0. ContractError for a duty outside [-255, 255]. Plain Python: the
+    bridge's hot path (see ``_duty_values``)."""
+    raw = _shown(msg.duty)
+    d = _duty_values(raw, contract.DUTY_MAX)
+    if d is None:
+        raise ContractError(f"actuation duty outside [-{contract.DUTY_MAX}, {contract.DUTY_MAX}]: {raw}")
     pumps = (int(bool(msg.rear_pump)), int(bool(msg.front_pump)))
     if not msg.enable:
-        d = np.zeros(contract.N_JOINTS)
-    return d, pumps, bool(msg.enable)
+        d = [0.0] * contract.N_JOINTS
+    return tuple(d), pumps, bool(msg.enable)
+
+
+def actuation_arrays(msg) -> Tuple[np.ndarray, Tuple[int, int], bool]:
+    """``actuation_values`` with the duty as a float array."""
+    d, pumps, enable = actuation_values(msg)
+    return np.asarray(d, dtype=float), pumps, enable
 
 
 def contact_msg(stamp, on_floor, force, held):

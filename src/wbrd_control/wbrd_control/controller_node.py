@@ -146,10 +146,10 @@ class ControllerNode(Node):
             self._publish_mode()
             self._check_exit()
             return
+        self._publish_actuation(stamp, res.duty, res.pumps)  # first: the board waits for it
         self.count += 1
         if not np.all(np.isfinite(y)):
             self.invalid += 1
-        self._publish_actuation(stamp, res.duty, res.pumps)
         self._publish_mode()
         x, xb, h = res.reference
         self.pubs["reference"].publish(wros.joint_state(stamp, x, xb, h))
