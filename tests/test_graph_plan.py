@@ -34,6 +34,12 @@ def test_node_table_per_graph_mode_in_start_order():
         "wbrd_sim",
         "wbrd_bridge",
     ]
+    # hw without a camera node: another process publishes joint_states (the board emulator)
+    assert _names("hw", port="/dev/null", measurement="joint_states") == [
+        "wbrd_recorder",
+        "wbrd_controller",
+        "wbrd_bridge",
+    ]
     nodes = graph_plan.plan("hw", GraphOptions(port="/dev/null"), config=CONFIG)
     assert [n.name for n in graph_plan.stop_order(nodes)][0] == "wbrd_bridge"
     assert [n.name for n in graph_plan.stop_order(nodes)][-1] == "wbrd_recorder"
@@ -245,3 +251,12 @@ def test_launch_file_compiles_and_starts_the_plans_nodes():
         assert [(p, e, ["ros2", "run", p, e, "--ros-args", *a]) for p, e, a in mod.nodes(mode, o)] == [
             (n.package, n.name, list(n.argv)) for n in plan
         ]
+
+
+def test_hw_keeps_its_camera_whatever_the_twins_measurement_setting(tmp_path):
+    """config/sim.yaml's ``measurement`` is the twin's: on the robot only --measurement
+    drops the camera node."""
+    twin = tmp_path / "twin.yaml"
+    twin.write_text("wbrd_sim:\n  ros__parameters:\n    measurement: joint_states\n")
+    assert _names("sim", params_files=(str(twin),), record=False) == ["wbrd_controller", "wbrd_sim"]
+    assert "wbrd_camera" in _names("hw", port="/dev/null", params_files=(str(twin),))

@@ -255,12 +255,15 @@ class Recorder(Node):
         self.get_logger().info(f"closed {self.folder} ({self.bag.message_count} messages)")
 
 
-DRAIN_QUIET, DRAIN_MAX = 0.3, 6.0  # within the graph script's stop budget (SIGINT 5 s + SIGTERM 3 s)
+# within the SIGINT step of the graph script's stop (5 s before it escalates to SIGTERM): a
+# publisher outside the graph that goes on (the board emulator's joint model) ends the drain
+# at DRAIN_MAX, and the launcher does not report a recorder that "ignored SIGINT"
+DRAIN_QUIET, DRAIN_MAX = 0.3, 4.0
 
 
 def _run(node: Recorder, executor) -> int:
     """Spin until SIGINT/SIGTERM (or a failure with on_failure=stop), then DRAIN: keep taking
-    what the subscriptions already hold until nothing came for 0.3 s (at most 6 s), so the
+    what the subscriptions already hold until nothing came for 0.3 s (at most 4 s), so the
     messages queued when the stop signal arrived are in the bag, not lost with the process."""
     import signal
 

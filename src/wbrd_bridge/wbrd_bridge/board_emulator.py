@@ -7,8 +7,8 @@ model) through ``wbrd_bridge.pty_board.PtyBoard``, printing one JSON line per ac
 command (what the board drives after it), refused frame or watchdog trip on stdout. For
 bridge tests and hardware-free sessions:
 
-    wbrd_board_emulator --link /tmp/wbrd_tiva &
-    ros2_ws/wbrd_graph.sh hw --port /tmp/wbrd_tiva
+    wbrd_board_emulator --link /tmp/wbrd_tiva --joint-states &
+    ros2_ws/wbrd_graph.sh hw --port /tmp/wbrd_tiva --measurement joint_states
 
 **Joint model** (``--joint-states``; for bring-up, which needs the joint angles the real
 robot's camera measures): the emulator also stands in for the robot's joints and its camera

@@ -45,7 +45,9 @@ class GraphOptions:
     controller: Optional[str] = None  # hadrc | pd | pid
     cycles: Optional[int] = None
     scenario: Optional[str] = None  # sim: resolved scenario file
-    measurement: Optional[str] = None  # sim: image | joint_states (None: config/sim.yaml)
+    measurement: Optional[str] = (
+        None  # sim: image | joint_states (None: config/sim.yaml); hw: image | joint_states (no camera node)
+    )
     realtime: bool = False  # sim: real_time_factor 1
     exit_when_done: bool = True  # sim: the controller exits 0 after its cycles
     port: Optional[str] = None  # hw: the TIVA board's serial port
@@ -181,7 +183,13 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                 NodeRule(
                     "wbrd_controller", lambda o: _controller(o) + (["auto_start:=true"] if o.start else [])
                 ),
-                NodeRule("wbrd_camera", lambda o: ["source:=v4l2"] + _opt("device", o.video_device)),
+                NodeRule(
+                    "wbrd_camera",
+                    lambda o: ["source:=v4l2"] + _opt("device", o.video_device),
+                    # --measurement joint_states: another process measures (the board
+                    # emulator's joint model, a motion-capture system): no camera node
+                    when=lambda o: o.measurement != "joint_states",
+                ),
                 NodeRule("wbrd_bridge", lambda o: _opt("port", o.port)),
             ),
             ends_run=("wbrd_controller",),
@@ -254,12 +262,15 @@ def default_bag_dir(config: Optional[Path] = None, params_files: Sequence[str] =
     return out if out.is_absolute() else (repo_root() or Path.cwd()) / out
 
 
-def with_defaults(options: GraphOptions, config: Optional[Path] = None) -> GraphOptions:
+def with_defaults(options: GraphOptions, config: Optional[Path] = None, mode: str = "sim") -> GraphOptions:
     """``options`` with what the graph itself must know filled in from the params files
-    (config/ and the extra files): the twin's ``measurement`` (it decides whether the
-    camera node runs) and the recorder's ``output_dir``."""
+    (config/ and the extra files): the ``measurement`` (it decides whether the camera node
+    runs: the twin's setting in sim and hil, ``image`` on the robot, where config/sim.yaml
+    has no say) and the recorder's ``output_dir``."""
     o = options
-    if o.measurement is None:
+    if o.measurement is None and mode == "hw":
+        o = replace(o, measurement="image")
+    elif o.measurement is None:
         sim = cfg.load_node_params("wbrd_sim", o.params_files, cfg_dir=config)
         o = replace(o, measurement=str(sim["measurement"]))
     if o.bag_dir is None:
@@ -336,7 +347,7 @@ def plan(
 ) -> List[NodeLaunch]:
     """Every node of graph mode ``mode`` for ``options``, in start order, with its exact argv."""
     m = graph_mode(mode)
-    options = with_defaults(options, config)
+    options = with_defaults(options, config, mode)
     out = []
     for rule in (FOXGLOVE,) + m.nodes:
         if not rule.when(options):

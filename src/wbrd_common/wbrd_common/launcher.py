@@ -52,7 +52,10 @@ options:
   --scenario FILE|NAME        twin scenario: a params file, or a name in config/scenarios/ (sim, hil)
   --measurement image|joint_states
                               sim: camera images through the vision node, or noisy ground
-                              truth straight to the controller (default: config/sim.yaml)
+                              truth straight to the controller (default: config/sim.yaml);
+                              hw: the camera node (image, the default), or none: another
+                              process publishes joint_states (wbrd_board_emulator
+                              --joint-states, a motion-capture system)
   --realtime                  sim, hil: pace the twin to the wall clock (real_time_factor 1)
   --port DEV                  hw: serial port of the TIVA board (required in hw mode);
                               hil: where the twin links its pty (default: a fresh /tmp path)
