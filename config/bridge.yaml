@@ -16,3 +16,26 @@
     healthy_reports: 3           # after a fault: good reports in a row before actuations pass again
     reconnect_min: 0.25          # s, first delay before re-opening a failed port (doubles per try) ...
     reconnect_max: 2.0           # ... up to this
+
+# Bring-up of a new robot (wbrd_bringup; the procedure in wbrd_bridge/bringup.py): thresholds
+# and step sizes. --jog-duty, --jog-frames, --ramp-step, --ramp-hold, --ramp-max, --move-deg,
+# --timeout and --wait override the matching keys for one run.
+/**/wbrd_bringup:
+  ros__parameters:
+    jog_duty: 40                 # counts, the polarity jog (and the most the return drive uses)
+    jog_frames: 5                # frames of the jog (0.25 s at 20 Hz)
+    move_deg: 2.0                # deg: a jog that moves the angle this much counts as motion
+    settle_frames: 4             # frames at duty 0 after a pump change
+    max_excursion_deg: 15.0      # deg: a joint moving farther from its start stops the jog
+    return_tol_deg: 1.5          # deg: the return drive stops this close to the start angle
+    return_frames: 60            # frames, longest return drive
+    return_gain: 4.0             # counts per deg of the return drive
+    ramp_step: 2                 # counts per level of the dead-zone staircase
+    ramp_hold: 4                 # frames per level
+    ramp_move_deg: 1.0           # deg: lift over one level that counts as motion
+    ramp_max: 80                 # counts: no motion up to here is an error
+    pump_off_frames: 10          # frames with the pump off (its sealed flag must drop)
+    pump_on_frames: 20           # frames, longest wait for the seal with the pump on
+    measurement_timeout: 3.0     # s without a new measurement: error
+    first_timeout: 30.0          # s for the first measurement (DDS discovery, camera start)
+    reply_timeout: 0.5           # s for the board's telemetry reply to a frame

@@ -373,3 +373,29 @@ def test_bringup_against_the_hil_twin(domain, tmp_path):
     j5 = rep["joints"][4]
     assert not j5["masked"] and 12.0 - 2 <= j5["dead_zone"] <= 12.0 + 2
     assert all(j["jog_duty_raw"] == -40 and j["jog_deg"] < -2.0 for j in rep["joints"])
+
+
+def test_thresholds_come_from_config_and_flags_are_range_checked(tmp_path):
+    """The bring-up's thresholds live in config/bridge.yaml (section wbrd_bringup): a changed
+    value reaches the plan; a flag overrides it for one run; a value out of its range is a
+    clear error (exit 2, the key and the range named) before any port is opened."""
+    cfg_dir = tmp_path / "config"
+    shutil.copytree(CONFIG, cfg_dir)
+    text = (cfg_dir / "bridge.yaml").read_text()
+    assert "    jog_duty: 40 " in text
+    (cfg_dir / "bridge.yaml").write_text(text.replace("    jog_duty: 40 ", "    jog_duty: 30 "))
+
+    def dry(*args):
+        return _bringup("/dev/null", 0, cfg_dir, "--dry-run", *args).communicate(timeout=60)
+
+    out, _ = dry()
+    assert "-30 (then +30 if it did not move)" in out
+    out, _ = dry("--jog-duty", "25", "--ramp-max", "60")
+    assert "-25 (then +25 if it did not move)" in out and "ramp 0..60" in out
+    p = _bringup("/dev/null", 0, cfg_dir, "--dry-run", "--jog-duty", "300")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 2 and "jog_duty" in err and "[1, 255]" in err, err
+    (cfg_dir / "bridge.yaml").write_text(text.replace("    ramp_hold: 4 ", "    ramp_hold: 0 "))
+    p = _bringup("/dev/null", 0, cfg_dir, "--dry-run")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 2 and "ramp_hold" in err and "bridge.yaml" in err, err

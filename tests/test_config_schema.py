@@ -11,7 +11,7 @@ import yaml
 
 from graph_util import CONFIG, executable, node_args, ros_env
 from wbrd_bag.params import FoxgloveParams, PlayerParams, RecorderParams
-from wbrd_bridge.params import BridgeParams
+from wbrd_bridge.params import BridgeParams, BringupParams
 from wbrd_common import config as cfg
 from wbrd_common import contract
 from wbrd_common import typed_config as tc
@@ -23,6 +23,7 @@ SCHEMAS = {
     "wbrd_sim": SimParams,
     "wbrd_camera": VisionParams,
     "wbrd_bridge": BridgeParams,
+    "wbrd_bringup": BringupParams,
     "wbrd_recorder": RecorderParams,
     "wbrd_player": PlayerParams,
     "wbrd_foxglove": FoxgloveParams,

@@ -63,9 +63,10 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from wbrd_common.config import RobotConfig
-from wbrd_common.contract import DUTY_MAX, N_JOINTS
+from wbrd_common.contract import N_JOINTS
 from wbrd_common.motor import DcMotor
 
+from .params import BringupParams
 from .protocol import FrameDecoder, Telemetry, encode_command, stop_frame
 
 REAR, FRONT = 0, 1
@@ -74,33 +75,6 @@ CUP_NAMES = ("rear", "front")
 
 class BringupError(RuntimeError):
     """The bring-up cannot go on (the message says why); the board is left safe."""
-
-
-@dataclass(frozen=True)
-class BringupOptions:
-    jog_duty: int = 40  # counts, the polarity jog (and the most the return drive uses)
-    jog_frames: int = 5  # frames of the jog (0.25 s at 20 Hz)
-    move_deg: float = 2.0  # a jog that moves the angle this much counts as motion
-    settle_frames: int = 4  # frames at duty 0 after a pump change
-    max_excursion_deg: float = 15.0  # a joint moving farther from its start stops the jog
-    return_tol_deg: float = 1.5  # the return drive stops this close to the start angle
-    return_frames: int = 60
-    return_gain: float = 4.0  # counts per deg of the return drive
-    ramp_step: int = 2  # counts per level of the dead-zone ramp
-    ramp_hold: int = 4  # frames per level
-    ramp_move_deg: float = 1.0  # lift over one level that counts as motion
-    ramp_max: int = 80  # counts: no motion up to here is an error
-    pump_off_frames: int = 10
-    pump_on_frames: int = 20
-    measurement_timeout: float = 3.0  # s without a new measurement: error
-    first_timeout: float = 30.0  # s for the first measurement (DDS discovery, camera start)
-    reply_timeout: float = 0.5  # s for the board's telemetry reply to a frame
-
-    def __post_init__(self):
-        if not 0 < self.jog_duty <= DUTY_MAX or not 0 < self.ramp_max <= DUTY_MAX:
-            raise ValueError(f"jog_duty and ramp_max must be in 1..{DUTY_MAX}")
-        if min(self.jog_frames, self.ramp_step, self.ramp_hold, self.pump_on_frames) < 1:
-            raise ValueError("jog_frames, ramp_step, ramp_hold, pump_on_frames must be >= 1")
 
 
 # ---------------------------------------------------------------- the robot's load
@@ -289,7 +263,7 @@ class Bringup:
         board: SerialBoard,
         measure: Measure,
         robot: RobotConfig,
-        opts: BringupOptions = BringupOptions(),
+        opts: BringupParams,
         log: Callable[[str], None] = print,
         confirm: Callable[[str], bool] = lambda _q: True,
     ):
@@ -591,7 +565,7 @@ def write_results(config_dir: Path, flips: Dict[int, bool], dead_zone_comp: Opti
     return written
 
 
-def plan_text(joints: Sequence[int], opts: BringupOptions, pumps: bool, config_dir: Path) -> str:
+def plan_text(joints: Sequence[int], opts: BringupParams, pumps: bool, config_dir: Path) -> str:
     """What a run would do (``--dry-run``: nothing is sent, nothing written)."""
     out = []
     if pumps:

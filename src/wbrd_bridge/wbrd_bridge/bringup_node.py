@@ -33,16 +33,17 @@ from rclpy.signals import SignalHandlerOptions
 from wbrd_common import config as cfg
 from wbrd_common import contract
 from wbrd_common import ros as wros
+from wbrd_common import typed_config as tc
 
 from .bringup import (
     Bringup,
     BringupError,
-    BringupOptions,
     BringupReport,
     SerialBoard,
     plan_text,
     write_results,
 )
+from .params import BringupParams
 
 
 class JointStatesSource:
@@ -94,8 +95,20 @@ def _joints(text: str):
     return out
 
 
+# command-line flag -> key of the wbrd_bringup section it overrides for one run
+OVERRIDES = {
+    "jog_duty": "jog_duty",
+    "jog_frames": "jog_frames",
+    "ramp_step": "ramp_step",
+    "ramp_hold": "ramp_hold",
+    "ramp_max": "ramp_max",
+    "move_deg": "ramp_move_deg",
+    "timeout": "measurement_timeout",
+    "wait": "first_timeout",
+}
+
+
 def _parser() -> argparse.ArgumentParser:
-    d = BringupOptions()
     ap = argparse.ArgumentParser(prog="wbrd_bringup", description=__doc__.splitlines()[0])
     ap.add_argument("--port", help="serial device or pyserial URL (default: the bridge's port in config)")
     ap.add_argument("--baud", type=int, help="default: the bridge's baud in config")
@@ -109,17 +122,31 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--trace", type=Path, help="write every frame (measurement, duty, pumps, vacuum) as JSON lines"
     )
-    ap.add_argument("--jog-duty", type=int, default=d.jog_duty, help=f"counts (default {d.jog_duty})")
-    ap.add_argument("--jog-frames", type=int, default=d.jog_frames, help=f"default {d.jog_frames}")
-    ap.add_argument("--ramp-step", type=int, default=d.ramp_step, help=f"counts (default {d.ramp_step})")
-    ap.add_argument("--ramp-hold", type=int, default=d.ramp_hold, help=f"frames (default {d.ramp_hold})")
-    ap.add_argument("--ramp-max", type=int, default=d.ramp_max, help=f"counts (default {d.ramp_max})")
-    ap.add_argument(
-        "--move-deg", type=float, default=d.ramp_move_deg, help="ramp: lift per level that counts"
-    )
-    ap.add_argument("--timeout", type=float, default=d.measurement_timeout, help="s without joint_states")
-    ap.add_argument("--wait", type=float, default=d.first_timeout, help="s for the first joint_states")
+    where = "(default: wbrd_bringup in config/bridge.yaml)"
+    ap.add_argument("--jog-duty", type=int, help=f"counts {where}")
+    ap.add_argument("--jog-frames", type=int, help=f"frames {where}")
+    ap.add_argument("--ramp-step", type=int, help=f"counts {where}")
+    ap.add_argument("--ramp-hold", type=int, help=f"frames {where}")
+    ap.add_argument("--ramp-max", type=int, help=f"counts {where}")
+    ap.add_argument("--move-deg", type=float, help=f"ramp: lift per level that counts, deg {where}")
+    ap.add_argument("--timeout", type=float, help=f"s without joint_states {where}")
+    ap.add_argument("--wait", type=float, help=f"s for the first joint_states {where}")
     return ap
+
+
+def bringup_params(config_dir: Path, args: Optional[argparse.Namespace] = None) -> BringupParams:
+    """The ``wbrd_bringup`` section of ``config_dir``/bridge.yaml, typed, with the command
+    line's overrides (each checked against the schema's range); ConfigError if invalid."""
+    values = cfg.load_param_file(Path(config_dir) / contract.NODE_CONFIG["wbrd_bringup"], "wbrd_bringup")
+    where = f"{Path(config_dir) / contract.NODE_CONFIG['wbrd_bringup']} (wbrd_bringup)"
+    if args is not None:
+        given = {
+            key: getattr(args, flag) for flag, key in OVERRIDES.items() if getattr(args, flag) is not None
+        }
+        if given:
+            values = {**values, **given}
+            where += " and the command line"
+    return tc.build(BringupParams, values, where)
 
 
 def _prompt(question: str) -> bool:
@@ -141,17 +168,8 @@ def main(argv=None) -> int:
     a = _parser().parse_args(argv)
     log = lambda s: print(f"[wbrd_bringup] {s}", file=sys.stderr, flush=True)  # noqa: E731
     try:
-        opts = BringupOptions(
-            jog_duty=a.jog_duty,
-            jog_frames=a.jog_frames,
-            ramp_step=a.ramp_step,
-            ramp_hold=a.ramp_hold,
-            ramp_max=a.ramp_max,
-            ramp_move_deg=a.move_deg,
-            measurement_timeout=a.timeout,
-            first_timeout=a.wait,
-        )
         config_dir = a.config_dir or cfg.config_dir()
+        opts = bringup_params(config_dir, a)
         robot = cfg.load_robot(config_dir)
         bridge = cfg.load_param_file(config_dir / "bridge.yaml", "wbrd_bridge")
     except (ValueError, cfg.ConfigError) as exc:

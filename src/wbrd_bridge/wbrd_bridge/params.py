@@ -48,3 +48,47 @@ class BridgeParams:
         "first delay before re-opening a failed port (doubles per try)", "s", gt=0.0, le=10.0
     )
     reconnect_max: float = param("longest delay between re-open tries", "s", gt=0.0, le=60.0)
+
+
+@dataclass(frozen=True)
+class BringupParams:
+    """``wbrd_bringup``'s thresholds and step sizes (config/bridge.yaml, section
+    ``wbrd_bringup``; the command's flags override some of them)."""
+
+    jog_duty: int = param(
+        "the polarity jog's duty (and the most the return drive uses)", "counts", ge=1, le=255
+    )
+    jog_frames: int = param("frames of the polarity jog", "frames", ge=1, le=100)
+    move_deg: float = param("a jog that moves the angle this much counts as motion", "deg", gt=0.0, le=30.0)
+    settle_frames: int = param("frames at duty 0 after a pump change", "frames", ge=0, le=100)
+    max_excursion_deg: float = param(
+        "a joint moving farther than this from its start angle stops the jog", "deg", gt=0.0, le=45.0
+    )
+    return_tol_deg: float = param(
+        "the return drive stops this close to the start angle", "deg", gt=0.0, le=10.0
+    )
+    return_frames: int = param("longest return drive", "frames", ge=1, le=1000)
+    return_gain: float = param(
+        "duty of the return drive per degree off the start angle", "counts/deg", gt=0.0, le=50.0
+    )
+    ramp_step: int = param("dead-zone staircase: duty added per level", "counts", ge=1, le=50)
+    ramp_hold: int = param("dead-zone staircase: frames per level", "frames", ge=1, le=100)
+    ramp_move_deg: float = param(
+        "dead-zone staircase: lift over one level that counts as motion", "deg", gt=0.0, le=10.0
+    )
+    ramp_max: int = param(
+        "dead-zone staircase: no motion up to this duty is an error", "counts", ge=1, le=255
+    )
+    pump_off_frames: int = param(
+        "pump test: frames with the pump off (the sealed flag must drop)", "frames", ge=1, le=1000
+    )
+    pump_on_frames: int = param(
+        "pump test: longest wait for the seal with the pump on", "frames", ge=1, le=1000
+    )
+    measurement_timeout: float = param(
+        "this long without a new joint_states measurement is an error", "s", gt=0.0, le=60.0
+    )
+    first_timeout: float = param(
+        "wait for the first measurement (DDS discovery, camera start)", "s", gt=0.0, le=600.0
+    )
+    reply_timeout: float = param("wait for the board's telemetry reply to a frame", "s", gt=0.0, le=10.0)

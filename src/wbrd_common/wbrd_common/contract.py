@@ -213,6 +213,7 @@ NODE_CONFIG: Dict[str, str] = {
     "wbrd_sim": "sim.yaml",
     "wbrd_camera": "vision.yaml",
     "wbrd_bridge": "bridge.yaml",
+    "wbrd_bringup": "bridge.yaml",  # the bring-up command's thresholds
     "wbrd_recorder": "recorder.yaml",
     "wbrd_player": "recorder.yaml",
     "wbrd_foxglove": "recorder.yaml",
