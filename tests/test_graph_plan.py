@@ -133,6 +133,21 @@ def test_an_extra_params_file_sets_the_measurement_for_the_whole_graph(tmp_path)
     assert _names("sim", params_files=(str(extra),), record=False) == ["wbrd_controller", "wbrd_sim"]
 
 
+def test_params_file_is_the_same_option_as_params(tmp_path):
+    """``--params-file`` (the ros2 run spelling) and ``--params`` both add an extra file, in
+    command-line order; in every node's command line they are its last params files."""
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    for f in (a, b):
+        f.write_text("/**/wbrd_controller:\n  ros__parameters:\n    cycles: 2\n")
+    s = launcher.parse_args(["sim", "--params-file", str(a), "--params", str(b)])
+    assert s.options.params_files == (str(a), str(b))
+    for n in graph_plan.plan("sim", s.options, config=CONFIG, use_ros2=False):
+        files = [n.argv[i + 1] for i, x in enumerate(n.argv) if x == "--params-file"]
+        assert files[-2:] == [str(a), str(b)], n.argv
+    with pytest.raises(launcher.UsageError, match="does not exist"):
+        launcher.parse_args(["sim", "--params-file", str(tmp_path / "missing.yaml")])
+
+
 def test_parse_args_maps_options(tmp_path):
     s = launcher.parse_args(
         [

@@ -76,8 +76,9 @@ options:
                               topic:NAME[=N] or node:NAME[=all]; the recorder is always waited for
   --foxglove                  also start the live Foxglove bridge (ws://127.0.0.1:8765)
   --foxglove-port PORT        its port (default: config/recorder.yaml)
-  --params FILE               extra params file for every node (repeatable); key sections
-                              "/**/<node name>:" since the nodes run in namespace /wbrd
+  --params FILE               extra params file for every node (repeatable; --params-file,
+                              as in ros2 run, is the same); key sections "/**/<node name>:"
+                              since the nodes run in namespace /wbrd
   --no-record                 do not start the MCAP recorder
   --bag-dir DIR               where the recorder writes (default: config/recorder.yaml)
   --domain ID                 ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else a random one per run)
@@ -117,6 +118,7 @@ _VALUED = (
     "--bag",
     "--rate",
     "--params",
+    "--params-file",  # = --params (the ros2 run spelling)
     "--bag-dir",
     "--domain",
     "--duration",
@@ -151,7 +153,7 @@ def parse_args(argv: Sequence[str], environ: Optional[Dict[str, str]] = None) ->
             if not args or not args[0]:
                 raise UsageError(f"{a} needs a value")
             v = args.pop(0)
-            if a == "--params":
+            if a in ("--params", "--params-file"):
                 params.append(v)
             elif a in _REPEATED:
                 val.setdefault(a, []).append(v)
