@@ -9,7 +9,13 @@ box). The closed loop is deterministic, so it is run ``--repeat`` times and each
 time is its minimum over the runs (the timeit convention: the least-disturbed measurement
 on a shared box); ``step_us_median_first_run`` is the first run alone. Also the medians of the steps with the law
 running (a phase or a switch) and without (idle after the gait: observer, supervisor, EMF).
-Usage: benchmarks/control_step.py [--steps 400] [--repeat 5] [--controller hadrc|pd|pid] [--profile]
+``--sleep S`` sleeps S seconds before every timed step, as a node does between two
+measurements: on this 2-core VM that alone makes a step several times slower (16 Dec, 400
+steps, back to back: median 47 / 266 us without, 956 / 966 us with a 50 ms sleep; the
+process's code and data leave the caches while it sleeps and the first work after the wake-up
+pays for it), which is why the HIL path is priced in the Python it executes
+(benchmarks/hil_latency.py).
+Usage: benchmarks/control_step.py [--steps 400] [--repeat 5] [--controller hadrc|pd|pid] [--sleep S] [--profile]
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from wbrd_control.controller import WbrdController, renumber
 from wbrd_control.planar_model import PlanarPlant
 
 
-def _run(params, robot, steps, prof):
+def _run(params, robot, steps, prof, sleep=0.0):
     """One closed-loop run from a fresh controller; (step times in us, law-active flags, modes)."""
     ctrl = WbrdController(params, robot)
     plant = PlanarPlant(robot, mass_scale=1.3)
@@ -36,6 +42,8 @@ def _run(params, robot, steps, prof):
     times, active, modes = [], [], set()
     for k in range(steps):
         y = renumber(plant.q, plant.mode) + 0.002 * rng.standard_normal(5)
+        if sleep > 0:
+            time.sleep(sleep)  # as a node between two measurements (a cold cache after it)
         if prof:
             prof.enable()
         t0 = time.perf_counter_ns()
@@ -58,6 +66,7 @@ def main(argv=None) -> int:
     ap.add_argument("--controller", default="hadrc", choices=params_mod.CONTROLLERS)
     ap.add_argument("--repeat", type=int, default=5, help="runs of the same sequence (per-step minimum)")
     ap.add_argument("--profile", action="store_true", help="cProfile the timed steps (stderr)")
+    ap.add_argument("--sleep", type=float, default=0.0, help="s of sleep before every timed step (cold cache)")
     args = ap.parse_args(argv)
     params, robot = params_mod.load()
     params = params_mod.override(params, {"controller": args.controller})
@@ -68,7 +77,7 @@ def main(argv=None) -> int:
         prof = cProfile.Profile()
     runs = []
     for r in range(args.repeat):
-        us, active, modes = _run(params, robot, args.steps, prof if r == 0 else None)
+        us, active, modes = _run(params, robot, args.steps, prof if r == 0 else None, args.sleep)
         runs.append(us)
         print(
             f"[control_step] run {r + 1}/{args.repeat}: median {np.median(us[10:]):.1f} us", file=sys.stderr
@@ -99,6 +108,7 @@ def main(argv=None) -> int:
                 "step_us_median_law": round(float(np.median(us[act])), 2) if act.any() else None,
                 "step_us_median_idle": round(float(np.median(us[~act])), 2) if (~act).any() else None,
                 "controller": args.controller,
+                "sleep_s": args.sleep,
             }
         )
     )
