@@ -66,7 +66,9 @@ def main(argv=None) -> int:
     ap.add_argument("--controller", default="hadrc", choices=params_mod.CONTROLLERS)
     ap.add_argument("--repeat", type=int, default=5, help="runs of the same sequence (per-step minimum)")
     ap.add_argument("--profile", action="store_true", help="cProfile the timed steps (stderr)")
-    ap.add_argument("--sleep", type=float, default=0.0, help="s of sleep before every timed step (cold cache)")
+    ap.add_argument(
+        "--sleep", type=float, default=0.0, help="s of sleep before every timed step (cold cache)"
+    )
     args = ap.parse_args(argv)
     params, robot = params_mod.load()
     params = params_mod.override(params, {"controller": args.controller})
