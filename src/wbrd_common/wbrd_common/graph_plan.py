@@ -45,9 +45,8 @@ class GraphOptions:
     controller: Optional[str] = None  # hadrc | pd | pid
     cycles: Optional[int] = None
     scenario: Optional[str] = None  # sim: resolved scenario file
-    measurement: Optional[str] = (
-        None  # sim: image | joint_states (None: config/sim.yaml); hw: image | joint_states (no camera node)
-    )
+    # sim: image | joint_states (None: config/sim.yaml); hw: image (None) | joint_states (no camera)
+    measurement: Optional[str] = None
     realtime: bool = False  # sim: real_time_factor 1
     exit_when_done: bool = True  # sim: the controller exits 0 after its cycles
     port: Optional[str] = None  # hw: the TIVA board's serial port
