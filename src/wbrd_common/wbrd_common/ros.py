@@ -124,8 +124,9 @@ def _duty_values(duty, limit: float) -> Optional[list]:
     return d
 
 
-def _shown(values) -> Any:
-    """``values`` as a list for an error message (whatever it is)."""
+def _as_list(values) -> Any:
+    """``values`` as a plain list (an array's elements as Python numbers); a non-iterable
+    as it is (for the error message that follows)."""
     if isinstance(values, np.ndarray):
         return values.tolist()
     try:
@@ -144,7 +145,7 @@ def actuation_msg(stamp, duty, pumps, enable: bool = True):
     if d is None:
         raise ContractError(
             f"actuation duty must be {contract.N_JOINTS} finite values in "
-            f"[-{contract.DUTY_MAX}, {contract.DUTY_MAX}], got {_shown(duty)}"
+            f"[-{contract.DUTY_MAX}, {contract.DUTY_MAX}], got {_as_list(duty)}"
         )
     m = contract.DUTY_MAX
     msg = Actuation()
@@ -159,7 +160,7 @@ def actuation_values(msg) -> Tuple[Tuple[float, ...], Tuple[int, int], bool]:
     """(duty as N_JOINTS Python floats, (rear, front) pumps as 0/1, enable); a disabled
     actuation has duty 0. ContractError for a duty outside [-255, 255]. Plain Python: the
     bridge's hot path (see ``_duty_values``)."""
-    raw = _shown(msg.duty)
+    raw = _as_list(msg.duty)
     d = _duty_values(raw, contract.DUTY_MAX)
     if d is None:
         raise ContractError(f"actuation duty outside [-{contract.DUTY_MAX}, {contract.DUTY_MAX}]: {raw}")

@@ -266,8 +266,9 @@ def _executor(node: ControllerNode):
     """The node's executor (parameter ``executor``). rclpy's EventsExecutor (experimental in
     Jazzy, C++) wakes on each DDS event instead of rebuilding a wait set per spin: the HIL
     path measurement -> board is ~1 ms shorter (benchmarks/hil_latency.py: 3.4-4.2 ms against
-    4.7-5.8 ms, back to back). The bridge keeps the SingleThreadedExecutor: under the
-    EventsExecutor it stopped sending frames after ~100 measurements."""
+    4.7-5.8 ms, back to back). The bridge keeps the SingleThreadedExecutor: the
+    EventsExecutor's ``spin()`` never ran the lifecycle bridge's callbacks, and a
+    ``spin_once`` loop, which did, left the median unchanged (README, HIL)."""
     if node.executor_kind == "events":
         from rclpy.experimental import EventsExecutor
 
