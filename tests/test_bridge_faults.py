@@ -101,6 +101,12 @@ class Rig:
     def moving_since(self, n):
         return [a for a in self.applied[n:] if a.get("enable") and a["duty"][0] != 0]
 
+    def caught_up(self):
+        """The board has applied the frame of the last actuation published (a slow board,
+        e.g. QEMU on a loaded box, can lag a few frames behind the bridge)."""
+        moving = self.moving_since(0)
+        return bool(moving) and self.k > 0 and moving[-1]["duty"][0] == 1 + (self.k - 1) % 200
+
     def close(self):
         return self.bridge.stop()
 
@@ -188,6 +194,10 @@ def test_board_restart_recovers_without_restarting_a_node(rig):
 def test_a_stalled_board_applies_no_stale_frame(rig):
     rig.streaming = True
     rig.wait(lambda: len(rig.moving_since(0)) >= 5, 10, "actuations applied")
+    # stall only once the board has consumed every frame sent so far: the frames it must not
+    # apply are those sent during the stall, not ones still queued from before it (QEMU under
+    # load once lagged 7 frames behind, and applied them after the resume, rightly)
+    rig.wait(rig.caught_up, 10, "the board applying the last actuation")
     k_stop = rig.k
     t0 = time.monotonic()
     rig.board.stall()
