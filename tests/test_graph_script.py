@@ -83,19 +83,37 @@ def _start_graph(tmp_path, *args, domain):
         env=env,
     )
     marker = str(cfg / "robot.yaml")
-    wait_for(lambda: len(_node_pids(marker)) >= 2 or proc.poll() is not None, 60, what="nodes to start")
+
+    def up() -> bool:  # on two looks 0.3 s apart: a node process was once seen, then missed
+        if len(_node_pids(marker)) < 2:
+            return False
+        time.sleep(0.3)
+        return len(_node_pids(marker)) >= 2
+
+    wait_for(lambda: proc.poll() is not None or up(), 60, what="nodes to start")
     return proc, marker
+
+
+def _kill(proc) -> None:
+    """A failed test must not leave its graph running (it loads the box for every later
+    test): SIGKILL to the launcher; PR_SET_PDEATHSIG and the lifelines stop its nodes."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait(30)
 
 
 @pytest.mark.graph
 def test_sigterm_stops_every_node(tmp_path, domain):
     proc, marker = _start_graph(tmp_path, domain=domain)
-    assert proc.poll() is None, proc.stdout.read()
-    pids = _node_pids(marker)
-    assert len(pids) >= 2
-    time.sleep(2.0)  # let the nodes finish starting up
-    proc.send_signal(signal.SIGTERM)
-    out, _ = proc.communicate(timeout=60)
+    try:
+        assert proc.poll() is None, proc.stdout.read()
+        pids = _node_pids(marker)
+        assert len(pids) >= 2
+        time.sleep(2.0)  # let the nodes finish starting up
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        _kill(proc)
     assert proc.returncode == 143, out
     assert "stopping the graph" in out
     assert _node_pids(marker) == [], f"node processes left behind:\n{out}"
@@ -104,11 +122,16 @@ def test_sigterm_stops_every_node(tmp_path, domain):
 @pytest.mark.graph
 def test_crashed_node_stops_the_script_and_is_named(tmp_path, domain):
     proc, marker = _start_graph(tmp_path, domain=domain)
-    time.sleep(2.0)
-    sim = [p for p in _node_pids(marker) if "wbrd_sim" in open(f"/proc/{p}/cmdline").read().split("\0")[1]]
-    assert sim, "wbrd_sim not found"
-    os.kill(sim[0], signal.SIGKILL)
-    out, _ = proc.communicate(timeout=60)
+    try:
+        time.sleep(2.0)
+        sim = [
+            p for p in _node_pids(marker) if "wbrd_sim" in open(f"/proc/{p}/cmdline").read().split("\0")[1]
+        ]
+        assert sim, "wbrd_sim not found"
+        os.kill(sim[0], signal.SIGKILL)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        _kill(proc)
     assert proc.returncode != 0
     assert "node wbrd_sim exited with code" in out, out
     assert _node_pids(marker) == [], f"node processes left behind:\n{out}"
@@ -118,7 +141,10 @@ def test_crashed_node_stops_the_script_and_is_named(tmp_path, domain):
 def test_duration_limit_stops_the_graph_cleanly(tmp_path, domain):
     t0 = time.monotonic()
     proc, marker = _start_graph(tmp_path, "--duration", "5", domain=domain)
-    out, _ = proc.communicate(timeout=90)
+    try:
+        out, _ = proc.communicate(timeout=90)
+    finally:
+        _kill(proc)
     assert proc.returncode == 0, out
     assert "--duration 5 s reached" in out
     assert time.monotonic() - t0 >= 5.0
