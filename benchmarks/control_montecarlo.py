@@ -16,8 +16,15 @@ Prints progress on stderr and one JSON object as the last stdout line: ``rms_<c>
 ``failures_<c>``, ``rms_<c>_nominal``, ``energy_<c>_nominal`` for c in hadrc, pd, pid, and
 the ratios ``rms_hadrc_over_pd``, ``rms_hadrc_over_pid``, ``energy_hadrc_over_pd``,
 ``rms_hadrc_random_over_nominal``.
+One factor at a time: ``--only camera_noise`` keeps that factor of each random plant (the
+value it has in the full plant of the same seed) and pins the others to nominal;
+``--without dead_zone,camera_noise`` pins those and keeps the rest (factors: masses,
+coulomb, viscous, backlash, dead_zone, camera_noise, pulses). The JSON then names the
+factors kept (``factors``).
 Usage: benchmarks/control_montecarlo.py [--plants 20] [--cycles 1] [--jobs 1] [--first-seed 1000]
-       [--params-file FILE] [--out DIR]  (DIR gets montecarlo.png and runs.json)
+       [--params-file FILE] [--controllers hadrc,pd,pid] [--only F[,F..] | --without F[,F..]]
+       [--out DIR]
+       (DIR gets montecarlo.png and runs.json)
 """
 
 from __future__ import annotations
@@ -36,10 +43,10 @@ CONTROLLERS = ("hadrc", "pd", "pid")
 def one(job):
     from wbrd_sim.inprocess import run
 
-    ctrl, seed, cycles, files = job
+    ctrl, seed, cycles, files, pinned = job
     over = {"measurement": "image"}
     if seed is not None:
-        over.update(seed=seed, random={"enabled": True, "seed": seed})
+        over.update(seed=seed, random={"enabled": True, "seed": seed, **pinned})
     r = run(ctrl, cycles, sim_overrides=over, control_files=files)
     return ctrl, seed, r.summary()
 
@@ -52,9 +59,26 @@ def main(argv=None) -> int:
     ap.add_argument("--first-seed", type=int, default=1000, help="plants use seeds first..first+N-1")
     ap.add_argument("--params-file", action="append", default=[], help="extra controller params file")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument(
+        "--controllers", default=",".join(CONTROLLERS), help="comma list (the ratios need all three)"
+    )
+    which = ap.add_mutually_exclusive_group()
+    which.add_argument("--only", default=None, help="keep only these random factors (comma list)")
+    which.add_argument("--without", default=None, help="pin these random factors to nominal")
     a = ap.parse_args(argv)
+    from wbrd_sim.randomise import FACTORS, pinned_ranges
+
+    names = [f for f in (a.only or a.without or "").split(",") if f]
+    unknown = sorted(set(names) - set(FACTORS))
+    if unknown:
+        ap.error(f"unknown factor(s) {unknown}; known: {', '.join(FACTORS)}")
+    kept = names if a.only else [f for f in FACTORS if f not in names]
+    pinned = pinned_ranges(kept)
+    ctrls = [c for c in a.controllers.split(",") if c]
+    if not ctrls or set(ctrls) - set(CONTROLLERS):
+        ap.error(f"--controllers: a comma list of {', '.join(CONTROLLERS)}")
     seeds = [None] + list(range(a.first_seed, a.first_seed + a.plants))  # None = nominal plant
-    jobs = [(c, s, a.cycles, tuple(a.params_file)) for s in seeds for c in CONTROLLERS]
+    jobs = [(c, s, a.cycles, tuple(a.params_file), pinned) for s in seeds for c in ctrls]
     runs = []
     with ProcessPoolExecutor(max_workers=max(1, a.jobs)) as ex:
         for i, (ctrl, seed, s) in enumerate(ex.map(one, jobs), 1):
@@ -64,8 +88,8 @@ def main(argv=None) -> int:
                 f"rms={s['rms']:.4f} energy={s['energy_integral']:.4g} ({s['wall_s']:.1f} s)",
                 file=sys.stderr,
             )
-    out = {"plants": a.plants, "cycles": a.cycles}
-    for c in CONTROLLERS:
+    out = {"plants": a.plants, "cycles": a.cycles, "factors": kept}
+    for c in ctrls:
         rnd = [r for r in runs if r["controller"] == c and r["plant"] != "nominal"]
         nom = next(r for r in runs if r["controller"] == c and r["plant"] == "nominal")
         rms = np.array([r["rms"] for r in rnd])
@@ -78,19 +102,22 @@ def main(argv=None) -> int:
         out[f"failure_reasons_{c}"] = sorted({r["reason"] for r in rnd if r["outcome"] != "done"})
         out[f"rms_{c}_nominal"] = nom["rms"]
         out[f"energy_{c}_nominal"] = nom["energy_integral"]
-    out["rms_hadrc_over_pd"] = out["rms_hadrc"] / out["rms_pd"]
-    out["rms_hadrc_over_pid"] = out["rms_hadrc"] / out["rms_pid"]
-    out["energy_hadrc_over_pd"] = out["energy_hadrc"] / out["energy_pd"]
-    out["rms_hadrc_random_over_nominal"] = out["rms_hadrc"] / out["rms_hadrc_nominal"]
+    if "hadrc" in ctrls:
+        out["rms_hadrc_random_over_nominal"] = out["rms_hadrc"] / out["rms_hadrc_nominal"]
+        for base in ("pd", "pid"):
+            if base in ctrls:
+                out[f"rms_hadrc_over_{base}"] = out["rms_hadrc"] / out[f"rms_{base}"]
+        if "pd" in ctrls:
+            out["energy_hadrc_over_pd"] = out["energy_hadrc"] / out["energy_pd"]
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)
         (a.out / "runs.json").write_text(json.dumps(runs, indent=1))
-        _plot(runs, a.out / "montecarlo.png")
+        _plot(runs, a.out / "montecarlo.png", ctrls)
     print(json.dumps(out))
     return 0
 
 
-def _plot(runs, path: Path) -> None:
+def _plot(runs, path: Path, ctrls=CONTROLLERS) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -100,11 +127,9 @@ def _plot(runs, path: Path) -> None:
     for k, (key, label) in enumerate(
         (("rms", "RMS ||Delta|| [rad]"), ("energy_integral", "energy [counts^2 s]"))
     ):
-        data = [
-            [r[key] for r in runs if r["controller"] == c and r["plant"] != "nominal"] for c in CONTROLLERS
-        ]
-        ax[k].boxplot(data, tick_labels=CONTROLLERS, whis=(10, 90))
-        for i, c in enumerate(CONTROLLERS, 1):
+        data = [[r[key] for r in runs if r["controller"] == c and r["plant"] != "nominal"] for c in ctrls]
+        ax[k].boxplot(data, tick_labels=list(ctrls), whis=(10, 90))
+        for i, c in enumerate(ctrls, 1):
             nom = next(r[key] for r in runs if r["controller"] == c and r["plant"] == "nominal")
             ax[k].plot(i, nom, "r*", ms=10, label="nominal plant" if i == 1 else None)
         ax[k].set_ylabel(label)

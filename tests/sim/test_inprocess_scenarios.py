@@ -96,6 +96,34 @@ def test_random_plants_are_seeded_and_within_their_ranges():
             p.close()
 
 
+def test_pinned_factors_keep_the_full_plants_values_and_nominal_elsewhere():
+    from wbrd_sim.randomise import FACTORS, pinned_ranges
+
+    rnd = {"enabled": True, "seed": 1003}
+    full = _plant(random=rnd)
+    some = _plant(random={**rnd, **pinned_ranges(["dead_zone", "camera_noise"])})
+    none = _plant(random={**rnd, **pinned_ranges([])})
+    try:
+        f, s, n = full.cfg.errors, some.cfg.errors, none.cfg.errors
+        # kept: exactly the full plant's draw (the stream is consumed as before)
+        assert np.array_equal(some.motors.dead_zone, full.motors.dead_zone)
+        assert np.any(full.motors.dead_zone > 1.0)
+        assert s.camera_noise_deg == f.camera_noise_deg > 0.0
+        # pinned: nominal
+        assert np.all(some.mass_scale == 1.0) and not np.all(full.mass_scale == 1.0)
+        assert np.all(some.motors.backlash == 0.0) and np.any(full.motors.backlash > 0.0)
+        assert s.coulomb_scale == s.viscous_scale == 1.0 != f.coulomb_scale
+        # nothing kept: the nominal plant
+        assert np.all(none.motors.dead_zone == 0.0) and n.camera_noise_deg == 0.0
+        assert n.pulses.strip() == "" and np.all(none.mass_scale == 1.0)
+        assert set(pinned_ranges(FACTORS)) == set()
+    finally:
+        for p in (full, some, none):
+            p.close()
+    with pytest.raises(ValueError, match="unknown random factor.*known"):
+        pinned_ranges(["camera"])
+
+
 def test_camera_noise_moves_the_drawn_chain_and_restores_the_plant():
     p = _plant()
     try:

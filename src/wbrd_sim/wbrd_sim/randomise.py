@@ -6,13 +6,29 @@ friction scales (independent), backlash and dead zone per joint, camera noise in
 degrees-equivalent, and ``pulses_per_phase`` phase-relative torque pulses appended to
 ``errors.pulses`` (random joint and sign). The same seed gives the same plant, so the graph
 (sim_node builds its Plant through the same path) and the in-process runner agree.
+
+``pinned_ranges(keep)`` turns the other factors off for a one-factor-at-a-time study
+(``benchmarks/control_montecarlo.py --only / --without``): their ranges become the nominal
+value [v, v]. Every draw still consumes the random stream as before, so a kept factor takes
+exactly the value it has in the full random plant of the same seed.
 """
 
 from __future__ import annotations
 
-from typing import Any, Dict
+from typing import Any, Dict, Iterable
 
 import numpy as np
+
+#: factor name -> (``random`` keys it covers, their nominal range)
+FACTORS: Dict[str, Dict[str, list]] = {
+    "masses": {"mass_scale": [1.0, 1.0]},
+    "coulomb": {"coulomb_scale": [1.0, 1.0]},
+    "viscous": {"viscous_scale": [1.0, 1.0]},
+    "backlash": {"backlash_deg": [0.0, 0.0]},
+    "dead_zone": {"dead_zone": [0.0, 0.0]},
+    "camera_noise": {"camera_noise_deg": [0.0, 0.0]},
+    "pulses": {"pulses_per_phase": [0, 0]},
+}
 
 
 def _u(rng: np.random.Generator, rng_range, n=None):
@@ -41,4 +57,18 @@ def draw_errors(r, errors) -> Dict[str, Any]:
         tau = _u(rng, r.pulse_torque) * (1.0 if rng.random() < 0.5 else -1.0)
         entries.append(f"{j} {tau:.4f} {_u(rng, r.pulse_start):.4f} {_u(rng, r.pulse_duration):.4f} phase")
     out["pulses"] = "; ".join(entries)
+    return out
+
+
+def pinned_ranges(keep: Iterable[str]) -> Dict[str, list]:
+    """``random`` overrides that pin every factor not in ``keep`` to its nominal value (see
+    the module docstring); unknown names raise ValueError naming the known ones."""
+    keep = set(keep)
+    unknown = keep - set(FACTORS)
+    if unknown:
+        raise ValueError(f"unknown random factor(s) {sorted(unknown)}; known: {sorted(FACTORS)}")
+    out: Dict[str, list] = {}
+    for name, ranges in FACTORS.items():
+        if name not in keep:
+            out.update(ranges)
     return out
