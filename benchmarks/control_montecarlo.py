@@ -16,14 +16,15 @@ Prints progress on stderr and one JSON object as the last stdout line: ``rms_<c>
 ``failures_<c>``, ``rms_<c>_nominal``, ``energy_<c>_nominal`` for c in hadrc, pd, pid, and
 the ratios ``rms_hadrc_over_pd``, ``rms_hadrc_over_pid``, ``energy_hadrc_over_pd``,
 ``rms_hadrc_random_over_nominal``.
-One factor at a time: ``--only camera_noise`` keeps that factor of each random plant (the
+``--scenario NAME`` (config/scenarios/ or a path) is merged under every plant, the nominal
+one included (e.g. ``antialiased_camera``). One factor at a time: ``--only camera_noise`` keeps that factor of each random plant (the
 value it has in the full plant of the same seed) and pins the others to nominal;
 ``--without dead_zone,camera_noise`` pins those and keeps the rest (factors: masses,
 coulomb, viscous, backlash, dead_zone, camera_noise, pulses). The JSON then names the
 factors kept (``factors``).
 Usage: benchmarks/control_montecarlo.py [--plants 20] [--cycles 1] [--jobs 1] [--first-seed 1000]
-       [--params-file FILE] [--controllers hadrc,pd,pid] [--only F[,F..] | --without F[,F..]]
-       [--out DIR]
+       [--params-file FILE] [--scenario NAME] [--controllers hadrc,pd,pid]
+       [--only F[,F..] | --without F[,F..]] [--out DIR]
        (DIR gets montecarlo.png and runs.json)
 """
 
@@ -43,11 +44,11 @@ CONTROLLERS = ("hadrc", "pd", "pid")
 def one(job):
     from wbrd_sim.inprocess import run
 
-    ctrl, seed, cycles, files, pinned = job
+    ctrl, seed, cycles, files, pinned, scenario = job
     over = {"measurement": "image"}
     if seed is not None:
         over.update(seed=seed, random={"enabled": True, "seed": seed, **pinned})
-    r = run(ctrl, cycles, sim_overrides=over, control_files=files)
+    r = run(ctrl, cycles, scenario=scenario, sim_overrides=over, control_files=files)
     return ctrl, seed, r.summary()
 
 
@@ -59,6 +60,7 @@ def main(argv=None) -> int:
     ap.add_argument("--first-seed", type=int, default=1000, help="plants use seeds first..first+N-1")
     ap.add_argument("--params-file", action="append", default=[], help="extra controller params file")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--scenario", default=None, help="twin scenario under every plant (name or path)")
     ap.add_argument(
         "--controllers", default=",".join(CONTROLLERS), help="comma list (the ratios need all three)"
     )
@@ -78,7 +80,7 @@ def main(argv=None) -> int:
     if not ctrls or set(ctrls) - set(CONTROLLERS):
         ap.error(f"--controllers: a comma list of {', '.join(CONTROLLERS)}")
     seeds = [None] + list(range(a.first_seed, a.first_seed + a.plants))  # None = nominal plant
-    jobs = [(c, s, a.cycles, tuple(a.params_file), pinned) for s in seeds for c in ctrls]
+    jobs = [(c, s, a.cycles, tuple(a.params_file), pinned, a.scenario) for s in seeds for c in ctrls]
     runs = []
     with ProcessPoolExecutor(max_workers=max(1, a.jobs)) as ex:
         for i, (ctrl, seed, s) in enumerate(ex.map(one, jobs), 1):
@@ -88,7 +90,7 @@ def main(argv=None) -> int:
                 f"rms={s['rms']:.4f} energy={s['energy_integral']:.4g} ({s['wall_s']:.1f} s)",
                 file=sys.stderr,
             )
-    out = {"plants": a.plants, "cycles": a.cycles, "factors": kept}
+    out = {"plants": a.plants, "cycles": a.cycles, "scenario": a.scenario or "", "factors": kept}
     for c in ctrls:
         rnd = [r for r in runs if r["controller"] == c and r["plant"] != "nominal"]
         nom = next(r for r in runs if r["controller"] == c and r["plant"] == "nominal")

@@ -27,6 +27,13 @@
       # a static scene that does not allow that falls back to full renders.
       roi: true
       roi_margin: 0.02           # m (the discs' 0.015 m radius + 5 mm)
+      # Anti-aliasing: render at S x the width and height and average each S x S block, as a
+      # real camera integrates the light over each pixel. TinyRenderer samples one point per
+      # pixel, so at 1 a marker's centroid is off by ~0.1 px (std) and up to 0.3 px, which at
+      # 320x240 (22-29 px per link) is 0.4-0.6 deg of angle error (std) on the nominal twin;
+      # 2 cuts it to ~0.2 deg. The render costs about S^2 as much. 1 = off (the default: the
+      # tuned gains and the benchmark figures in the README were measured at 1).
+      supersample: 1
     # ---------------------------------------------------------------- lock-step node
     seed: 0                      # seeds noise and random torque pulses (same seed = same run)
     scenario: ""                 # scenario file (path or name in config/scenarios/) loaded at start / by ~/load_scenario

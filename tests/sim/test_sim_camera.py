@@ -50,6 +50,43 @@ def test_markers_at_projected_positions(size, pose):
     assert np.mean(errs) < 0.5  # no systematic pixel-convention offset
 
 
+@pytest.mark.parametrize("supersample", [2, 3])
+def test_supersampled_frame_keeps_the_projection(supersample):
+    """camera.supersample S: the S x S block means sit where project() puts the markers (the
+    raster window is moved by (S - 1) / 2 raster pixels; unmoved, every marker would be off by
+    (S - 1) / (2 S) px, 0.25 at S = 2, along both axes)."""
+    from wbrd_sim.params import merge
+
+    robot = load_robot()
+    params = merge(load_sim_params(), {"camera": {"supersample": supersample}})
+    errs = []
+    for pose in POSES_DEG:
+        img, px = render_pose(np.deg2rad(pose), 320, 240, params=params)
+        assert img.shape == (240, 320, 3) and img.dtype == np.uint8
+        for k, colour in enumerate(robot.marker_colours):
+            blobs = blob_centroids(colour_mask(img, robot.marker_rgb[colour]))
+            errs.append(min((np.asarray(b) - px[k] for b in blobs), key=np.linalg.norm))
+    e = np.array(errs)
+    assert np.abs(e.mean(axis=0)).max() < 0.1, e.mean(axis=0)
+    assert np.linalg.norm(e, axis=1).max() < 0.5
+
+
+def test_supersampling_cuts_the_twins_angle_error():
+    """The reason for camera.supersample: one-point-per-pixel rendering puts ~0.5 deg (std) of
+    angle error into the nominal twin's measurement; 2 x 2 supersampling cuts it below 60 %
+    (measured 0.40-0.49 -> 0.16-0.23 deg per joint over one gait cycle), through the whole
+    vision pipeline of a lock-stepped walk."""
+    from wbrd_sim.inprocess import run
+
+    std = {}
+    for s in (1, 2):
+        r = run("hadrc", 1, sim_overrides={"measurement": "image", "camera": {"supersample": s}})
+        assert r.outcome == "done"
+        std[s] = np.degrees(np.nanstd(r.y - r.q, axis=0))
+    assert np.all(std[1] > 0.3), std[1]
+    assert np.all(std[2] < 0.6 * std[1]), (std[1], std[2])
+
+
 def test_projection_geometry_matches_the_contract():
     """Image x = world +x, image y down = world -z, square pixels, side view from -y."""
     cam = Camera(load_sim_params(), 640, 480)
@@ -78,7 +115,8 @@ def test_image_noise_is_seeded():
 
 
 @pytest.mark.parametrize("size", [(320, 240), (640, 480)])
-def test_roi_render_is_the_full_render(size):
+@pytest.mark.parametrize("supersample", [1, 2])
+def test_roi_render_is_the_full_render(size, supersample):
     """camera.roi renders only the robot's box through the sub-window's frustum over a cached
     background: the same pixels as a full render (at most 1 count on a handful of pixels from
     rasteriser rounding), at every pose and dolly offset; where the background cannot be
@@ -86,7 +124,7 @@ def test_roi_render_is_the_full_render(size):
     from wbrd_sim.params import merge
     from wbrd_sim.plant import Plant
 
-    params = load_sim_params()
+    params = merge(load_sim_params(), {"camera": {"supersample": supersample}})
     p = Plant(params)
     try:
         roi = Camera(params, *size)
@@ -112,13 +150,16 @@ def test_roi_render_is_the_full_render(size):
         p.close()
 
 
-def test_robot_only_roi_is_the_full_scene_roi():
+@pytest.mark.parametrize("supersample", [1, 2])
+def test_robot_only_roi_is_the_full_scene_roi(supersample):
     """Given the plant, the ROI is rendered robot-only in a mirror client and composited over
     the background by depth: exactly the full-scene ROI render's pixels, at every pose, dolly
-    offset and pitch (bit for bit), and the mirror is actually used."""
+    offset and pitch (bit for bit), and the mirror is actually used; supersampled too (the
+    composite is made on the raster, then averaged)."""
+    from wbrd_sim.params import merge
     from wbrd_sim.plant import Plant
 
-    params = load_sim_params()
+    params = merge(load_sim_params(), {"camera": {"supersample": supersample}})
     p = Plant(params)
     try:
         fast, ref = Camera(params), Camera(params)
@@ -135,7 +176,9 @@ def test_robot_only_roi_is_the_full_scene_roi():
                         c._look()
                     a = fast.render(p.cid, None, p)
                     np.testing.assert_array_equal(a, ref.render(p.cid), err_msg=f"{pose} {pitch} {dx}")
-        assert sum(used) >= 20, used  # of 30 frames (a depth tie falls back; some need a full render)
+        # of 30 frames (a depth tie falls back; some need a full render); the raster of S = 2
+        # has 4x the pixels near the floor contact, so more ties
+        assert sum(used) >= (20 if supersample == 1 else 12), used
         assert ref._mirror_cid is None  # no source: no private client kept
         fast.close()
         assert fast._mirror_cid is None

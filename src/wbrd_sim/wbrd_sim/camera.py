@@ -39,6 +39,14 @@ the background stays elsewhere. Where a robot pixel's depth is within ``_DEPTH_T
 floor's (a surface touching the floor at a pixel centre, where rounding could decide) the
 frame falls back to the full-scene ROI render, so the pixels are those of the full-scene ROI
 render (checked frame for frame over whole runs).
+
+``camera.supersample`` S > 1 (anti-aliasing): TinyRenderer samples one point per pixel, so
+marker edges are hard steps and a disc's centroid moves in steps of the pixel grid (~0.1 px
+std at 320x240, 0.4-0.6 deg of joint angle). Every render is then made at S x the width and
+height (the background, its depth and the ROI too; the robot-only composite is made on that
+raster) and each S x S block is averaged (rounded), as a camera's pixel integrates the light
+over its area. The raster's window is moved by (S - 1) / 2 raster pixels so that a block's
+mean sample is the output pixel's centre: :meth:`Camera.project` holds unchanged (tested).
 """
 
 from __future__ import annotations
@@ -73,7 +81,9 @@ class Camera:
         self.mode = cam.follow
         self.roi = bool(cam.roi)
         self.roi_margin = float(cam.roi_margin)
+        self.ss = int(cam.supersample)  # S: TinyRenderer renders S x W by S x H, averaged per block
         self._bg: Optional[np.ndarray] = None  # background (static scene), HxWx3
+        self._bg_raster: Optional[np.ndarray] = None  # the same at S x the size (S > 1)
         self._bg_depth: Optional[np.ndarray] = None  # its depth buffer, HxW float32
         self._bg_client: Optional[int] = None  # the client it was rendered for
         self._static: Optional[list] = None  # static bodies' visual shapes and bounds
@@ -88,7 +98,36 @@ class Camera:
         self.proj = pb.computeProjectionMatrixFOV(self.fov, self.width / self.height, self.near, self.far)
         # pybullet matrices are column-major 4x4.
         self._P = np.asarray(self.proj, float).reshape(4, 4).T
+        # what TinyRenderer is given for a whole frame: the same frustum, S x the pixels
+        self._proj_full = self.proj if self.ss == 1 else self._window(0, self.width, 0, self.height)
         self._look()
+
+    def _window(self, c0: int, c1: int, r0: int, r1: int):
+        """Projection of the sub-window [c0, c1) x [r0, r1) (output pixels) of the full
+        frustum, for a render of S x its size (the inverse of project(): u = (x_ndc + 1) W / 2,
+        v = (1 - y_ndc) H / 2 - 1). With S > 1 the window moves by (S - 1) / 2 raster pixels
+        (left, and down), so that the mean of each S x S block of raster samples is the
+        output pixel's centre and project() holds for the averaged image too."""
+        S = self.ss
+        sx, sy = 2.0 * self._right / (S * self.width), 2.0 * self._top / (S * self.height)
+        d = 0.5 * (S - 1)
+        return pb.computeProjectionMatrix(
+            -self._right + (S * c0 - d) * sx,
+            -self._right + (S * c1 - d) * sx,
+            self._top - (S * r1 + d) * sy,
+            self._top - (S * r0 + d) * sy,
+            self.near,
+            self.far,
+        )
+
+    def _down(self, raster: np.ndarray) -> np.ndarray:
+        """Mean of each S x S block (rounded), HxWx3 uint8; the image itself when S = 1."""
+        S = self.ss
+        if S == 1:
+            return raster
+        h, w = raster.shape[0] // S, raster.shape[1] // S
+        tot = raster.reshape(h, S, w, S, 3).sum(axis=(1, 3), dtype=np.uint32)
+        return ((tot + (S * S) // 2) // (S * S)).astype(np.uint8)
 
     def _look(self) -> None:
         self.view = pb.computeViewMatrix(self.eye, self.target, [0, 0, 1])
@@ -147,7 +186,8 @@ class Camera:
         ``urdf``): lets the box be rendered robot-only (module docstring), same pixels."""
         img = self._render_roi(client, source) if self.roi else None
         if img is None:
-            img = self._tiny(client, self.width, self.height, self.proj)
+            S = self.ss
+            img = self._down(self._tiny(client, S * self.width, S * self.height, self._proj_full))
         if self.noise_std > 0 and rng is not None:
             noisy = img.astype(np.float32) + rng.normal(0.0, self.noise_std, img.shape)
             img = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
@@ -202,7 +242,7 @@ class Camera:
     def _render_roi(self, client: int, source: Any = None) -> Optional[np.ndarray]:
         """The ROI render pasted on the background, or None where a full render is needed."""
         if self._bg_client != client:
-            self._bg, self._bg_depth, self._bg_client = None, None, client
+            self._bg, self._bg_raster, self._bg_depth, self._bg_client = None, None, None, client
             self._mirror = None
             self._scan(client)
         if self._static is None or not self._background_valid():
@@ -219,29 +259,32 @@ class Camera:
         c0, c1, r0, r1 = box
         img = self._bg.copy()
         if c1 > c0 and r1 > r0:
-            # the sub-window [c0, c1) x [r0, r1) of the full frustum, on the near plane (the
-            # inverse of project(): u = (x_ndc + 1) W / 2, v = (1 - y_ndc) H / 2 - 1)
-            sx, sy = 2.0 * self._right / self.width, 2.0 * self._top / self.height
-            proj = pb.computeProjectionMatrix(
-                -self._right + c0 * sx,
-                -self._right + c1 * sx,
-                self._top - r1 * sy,
-                self._top - r0 * sy,
-                self.near,
-                self.far,
-            )
-            if source is None or not self._robot_only(img, source, c0, c1, r0, r1, proj):
-                img[r0:r1, c0:c1] = self._tiny(client, c1 - c0, r1 - r0, proj)
+            # the sub-window [c0, c1) x [r0, r1) of the full frustum, on the near plane
+            proj = self._window(c0, c1, r0, r1)
+            S = self.ss
+            R0, R1, C0, C1 = S * r0, S * r1, S * c0, S * c1  # the raster's window
+            if S == 1:
+                block = img[r0:r1, c0:c1]  # a view: composited in place
+            else:
+                assert self._bg_raster is not None
+                block = self._bg_raster[R0:R1, C0:C1].copy()
+            depth = self._bg_depth[R0:R1, C0:C1]
+            if source is not None and self._robot_only(block, source, proj, depth):
+                if S > 1:
+                    img[r0:r1, c0:c1] = self._down(block)
+            else:
+                img[r0:r1, c0:c1] = self._down(self._tiny(client, C1 - C0, R1 - R0, proj))
         return img
 
     # a robot pixel this close to the floor's depth (normalised depth buffer, ~1e-7 per ulp
     # at these depths; 1e-5 is ~0.3 mm along the ray here) is left to the full-scene render
     _DEPTH_TIE = 1e-5
 
-    def _robot_only(self, img: np.ndarray, source: Any, c0: int, c1: int, r0: int, r1: int, proj) -> bool:
-        """Paste the box rendered robot-only in the mirror client over ``img`` (the
-        background) by depth; False (``img`` untouched) where that is not known to give the
-        full-scene ROI render's pixels: no mirror, or a robot pixel at the floor's depth."""
+    def _robot_only(self, block: np.ndarray, source: Any, proj, bg_depth: np.ndarray) -> bool:
+        """Paste the box rendered robot-only in the mirror client over ``block`` (the
+        background's raster pixels of the box, depth ``bg_depth``) by depth; False
+        (``block`` untouched) where that is not known to give the full-scene ROI render's
+        pixels: no mirror, or a robot pixel at the floor's depth."""
         mirror = self._mirror_for(source)
         if mirror is None:
             return False
@@ -251,7 +294,7 @@ class Camera:
         pb.resetBasePositionAndOrientation(mb, pos, orn, physicsClientId=mc)
         for j, st in zip(source.joints, pb.getJointStates(b, source.joints, physicsClientId=c)):
             pb.resetJointState(mb, j, st[0], 0.0, physicsClientId=mc)
-        w, h = c1 - c0, r1 - r0
+        h, w = block.shape[:2]
         _, _, rgba, depth, seg = pb.getCameraImage(
             w,
             h,
@@ -263,12 +306,12 @@ class Camera:
             physicsClientId=mc,
         )
         # depth - background depth where the robot is, +inf elsewhere
-        gap = np.asarray(depth, np.float32).reshape(h, w) - self._bg_depth[r0:r1, c0:c1]
+        gap = np.asarray(depth, np.float32).reshape(h, w) - bg_depth
         gap[np.asarray(seg).reshape(h, w) < 0] = np.inf
         if np.abs(gap).min() <= self._DEPTH_TIE:
             return False
         front = (gap < 0)[:, :, None]
-        np.copyto(img[r0:r1, c0:c1], np.asarray(rgba, np.uint8).reshape(h, w, 4)[:, :, :3], where=front)
+        np.copyto(block, np.asarray(rgba, np.uint8).reshape(h, w, 4)[:, :, :3], where=front)
         return True
 
     def _mirror_for(self, source: Any) -> Optional[Tuple[int, int]]:
@@ -371,20 +414,23 @@ class Camera:
                         physicsClientId=bc,
                     )
                 pb.createMultiBody(0, -1, vis, basePosition=pos, baseOrientation=orn, physicsClientId=bc)
+            W, H = self.ss * self.width, self.ss * self.height
             _, _, rgba, depth, _ = pb.getCameraImage(
-                self.width,
-                self.height,
+                W,
+                H,
                 self.view,
-                self.proj,
+                self._proj_full,
                 shadow=0,
                 lightDirection=self.light,
                 renderer=pb.ER_TINY_RENDERER,
                 flags=pb.ER_NO_SEGMENTATION_MASK,
                 physicsClientId=bc,
             )
-            self._bg_depth = np.asarray(depth, np.float32).reshape(self.height, self.width).copy()
+            self._bg_depth = np.asarray(depth, np.float32).reshape(H, W).copy()
+            raster = np.asarray(rgba, np.uint8).reshape(H, W, 4)[:, :, :3].copy()
+            self._bg_raster = raster if self.ss > 1 else None
             ok = True
-            return np.asarray(rgba, np.uint8).reshape(self.height, self.width, 4)[:, :, :3].copy()
+            return self._down(raster).copy() if self.ss > 1 else raster
         finally:
             if not ok:
                 self.close()

@@ -40,6 +40,13 @@ class CameraParams:
     roi_margin: float = param(
         "added to the robot's bounds for the ROI (markers overhang)", "m", ge=0.0, le=1.0
     )
+    supersample: int = param(
+        "render at this many times the width and height and average each SxS block "
+        "(anti-aliasing: a real camera integrates the light over each pixel); 1 = off",
+        "",
+        ge=1,
+        le=4,
+    )
 
 
 @dataclass(frozen=True)
