@@ -17,11 +17,12 @@ Prints progress on stderr and one JSON object as the last stdout line: ``rms_<c>
 the ratios ``rms_hadrc_over_pd``, ``rms_hadrc_over_pid``, ``energy_hadrc_over_pd``,
 ``rms_hadrc_random_over_nominal``.
 ``--scenario NAME`` (config/scenarios/ or a path) is merged under every plant, the nominal
-one included (e.g. ``antialiased_camera``). One factor at a time: ``--only camera_noise`` keeps that factor of each random plant (the
-value it has in the full plant of the same seed) and pins the others to nominal;
-``--without dead_zone,camera_noise`` pins those and keeps the rest (factors: masses,
-coulomb, viscous, backlash, dead_zone, camera_noise, pulses). The JSON then names the
-factors kept (``factors``).
+one included (e.g. ``antialiased_camera``). One factor at a time: ``--only camera_noise``
+keeps that factor of each random plant (the value it has in the full plant of the same seed)
+and pins the others to nominal; ``--without dead_zone,camera_noise`` pins those and keeps
+the rest (factors: masses, coulomb, viscous, backlash, dead_zone, camera_noise, pulses).
+The JSON also names the scenario (``scenario``) and the factors kept (``factors``);
+``--controllers hadrc`` runs a subset (the ratios need the controllers they name).
 Usage: benchmarks/control_montecarlo.py [--plants 20] [--cycles 1] [--jobs 1] [--first-seed 1000]
        [--params-file FILE] [--scenario NAME] [--controllers hadrc,pd,pid]
        [--only F[,F..] | --without F[,F..]] [--out DIR]

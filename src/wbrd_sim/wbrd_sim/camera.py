@@ -84,7 +84,7 @@ class Camera:
         self.ss = int(cam.supersample)  # S: TinyRenderer renders S x W by S x H, averaged per block
         self._bg: Optional[np.ndarray] = None  # background (static scene), HxWx3
         self._bg_raster: Optional[np.ndarray] = None  # the same at S x the size (S > 1)
-        self._bg_depth: Optional[np.ndarray] = None  # its depth buffer, HxW float32
+        self._bg_depth: Optional[np.ndarray] = None  # its depth buffer, (S H) x (S W) float32
         self._bg_client: Optional[int] = None  # the client it was rendered for
         self._static: Optional[list] = None  # static bodies' visual shapes and bounds
         self._dynamic: list = []  # bodies rendered in the ROI
