@@ -137,8 +137,9 @@ def _parser() -> argparse.ArgumentParser:
 def bringup_params(config_dir: Path, args: Optional[argparse.Namespace] = None) -> BringupParams:
     """The ``wbrd_bringup`` section of ``config_dir``/bridge.yaml, typed, with the command
     line's overrides (each checked against the schema's range); ConfigError if invalid."""
-    values = cfg.load_param_file(Path(config_dir) / contract.NODE_CONFIG["wbrd_bringup"], "wbrd_bringup")
-    where = f"{Path(config_dir) / contract.NODE_CONFIG['wbrd_bringup']} (wbrd_bringup)"
+    path = Path(config_dir) / contract.NODE_CONFIG["wbrd_bringup"]
+    values = cfg.load_param_file(path, "wbrd_bringup")
+    where = f"{path} (wbrd_bringup)"
     if args is not None:
         given = {
             key: getattr(args, flag) for flag, key in OVERRIDES.items() if getattr(args, flag) is not None

@@ -430,7 +430,7 @@ class Camera:
             raster = np.asarray(rgba, np.uint8).reshape(H, W, 4)[:, :, :3].copy()
             self._bg_raster = raster if self.ss > 1 else None
             ok = True
-            return self._down(raster).copy() if self.ss > 1 else raster
+            return self._down(raster)  # (a fresh array when S > 1: the raster is kept)
         finally:
             if not ok:
                 self.close()
