@@ -15,7 +15,10 @@ Prints progress on stderr and one JSON object as the last stdout line: ``rms_<c>
 ``energy_<c>`` (medians over the plants), ``rms_p90_<c>``, ``energy_p90_<c>``,
 ``failures_<c>``, ``rms_<c>_nominal``, ``energy_<c>_nominal`` for c in hadrc, pd, pid, and
 the ratios ``rms_hadrc_over_pd``, ``rms_hadrc_over_pid``, ``energy_hadrc_over_pd``,
-``rms_hadrc_random_over_nominal``.
+``rms_hadrc_random_over_nominal``, and ``rms_excess_<c>`` = sqrt(median^2 - nominal^2): the
+error the random factors add to the nominal one if the two are independent (camera noise and
+the nominal twin's own error add roughly so; a controller that tracks the nominal twin
+worse has a lower random / nominal ratio for the same excess).
 ``--scenario NAME`` (config/scenarios/ or a path) is merged under every plant, the nominal
 one included (e.g. ``antialiased_camera``). One factor at a time: ``--only camera_noise``
 keeps that factor of each random plant (the value it has in the full plant of the same seed)
@@ -25,8 +28,11 @@ The JSON also names the scenario (``scenario``) and the factors kept (``factors`
 ``--controllers hadrc`` runs a subset (the ratios need the controllers they name).
 Usage: benchmarks/control_montecarlo.py [--plants 20] [--cycles 1] [--jobs 1] [--first-seed 1000]
        [--params-file FILE] [--scenario NAME] [--controllers hadrc,pd,pid]
-       [--only F[,F..] | --without F[,F..]] [--out DIR]
+       [--only F[,F..] | --without F[,F..]] [--out DIR] [--baseline DIR|runs.json]
        (DIR gets montecarlo.png and runs.json)
+``--baseline`` compares with an earlier run's runs.json on the same twins, twin by twin
+(wbrd_sim.paired: the mean per-twin log change and its standard error; a median of 20 twins
+moves by several per cent on a fourth-digit gain change, the paired change does not).
 """
 
 from __future__ import annotations
@@ -65,6 +71,12 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--controllers", default=",".join(CONTROLLERS), help="comma list (the ratios need all three)"
     )
+    ap.add_argument(
+        "--baseline",
+        type=Path,
+        default=None,
+        help="runs.json (or its --out DIR) of an earlier run on the same twins: per-twin paired change",
+    )
     which = ap.add_mutually_exclusive_group()
     which.add_argument("--only", default=None, help="keep only these random factors (comma list)")
     which.add_argument("--without", default=None, help="pin these random factors to nominal")
@@ -81,6 +93,7 @@ def main(argv=None) -> int:
     if not ctrls or set(ctrls) - set(CONTROLLERS):
         ap.error(f"--controllers: a comma list of {', '.join(CONTROLLERS)}")
     seeds = [None] + list(range(a.first_seed, a.first_seed + a.plants))  # None = nominal plant
+    base_runs = _load_baseline(ap, a.baseline, seeds[1:]) if a.baseline else None
     jobs = [(c, s, a.cycles, tuple(a.params_file), pinned, a.scenario) for s in seeds for c in ctrls]
     runs = []
     with ProcessPoolExecutor(max_workers=max(1, a.jobs)) as ex:
@@ -104,6 +117,8 @@ def main(argv=None) -> int:
         out[f"failures_{c}"] = int(sum(1 for r in rnd if r["outcome"] != "done" or r["violations"] > 0))
         out[f"failure_reasons_{c}"] = sorted({r["reason"] for r in rnd if r["outcome"] != "done"})
         out[f"rms_{c}_nominal"] = nom["rms"]
+        # the error the random factors add, as an independent source (quadrature)
+        out[f"rms_excess_{c}"] = float(np.sqrt(max(out[f"rms_{c}"] ** 2 - nom["rms"] ** 2, 0.0)))
         out[f"energy_{c}_nominal"] = nom["energy_integral"]
     if "hadrc" in ctrls:
         out["rms_hadrc_random_over_nominal"] = out["rms_hadrc"] / out["rms_hadrc_nominal"]
@@ -112,12 +127,59 @@ def main(argv=None) -> int:
                 out[f"rms_hadrc_over_{base}"] = out["rms_hadrc"] / out[f"rms_{base}"]
         if "pd" in ctrls:
             out["energy_hadrc_over_pd"] = out["energy_hadrc"] / out["energy_pd"]
+    if base_runs is not None:
+        _paired(out, runs, base_runs, ctrls, a.baseline)
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)
         (a.out / "runs.json").write_text(json.dumps(runs, indent=1))
         _plot(runs, a.out / "montecarlo.png", ctrls)
     print(json.dumps(out))
     return 0
+
+
+def _load_baseline(ap, path: Path, seeds):
+    """The run records of ``--baseline`` (a runs.json or the --out DIR holding one); refused
+    before anything runs when it shares fewer than two twins with ``seeds``."""
+    f = path / "runs.json" if path.is_dir() else path
+    try:
+        runs = json.loads(f.read_text())
+    except (OSError, ValueError) as exc:
+        ap.error(f"--baseline {f}: {exc}")
+    if not isinstance(runs, list) or not all(isinstance(r, dict) and "plant" in r for r in runs):
+        ap.error(f"--baseline {f}: not a runs.json of control_montecarlo.py (a list of run records)")
+    shared = {r["plant"] for r in runs} & set(seeds)
+    if len(shared) < 2:
+        ap.error(
+            f"--baseline {f}: {len(shared)} of its twins are in this run (seeds {seeds[0]}..{seeds[-1]}); "
+            "use the baseline's --first-seed and --plants"
+        )
+    return runs
+
+
+def _paired(out, runs, base_runs, ctrls, path) -> None:
+    """Per-twin paired change against the baseline (wbrd_sim.paired), per controller the
+    baseline has: keys paired_{rms,energy}_{change,se}_<c>, paired_wins_<c> (RMS), paired_n_<c>."""
+    from wbrd_sim.paired import by_seed, paired_log_change
+
+    for c in ctrls:
+        if not by_seed(base_runs, c):
+            print(f"[montecarlo] baseline {path} has no {c} runs: no paired figures", file=sys.stderr)
+            continue
+        for key, name in (("rms", "rms"), ("energy_integral", "energy")):
+            try:
+                p = paired_log_change(by_seed(base_runs, c, key), by_seed(runs, c, key))
+            except ValueError as exc:
+                raise SystemExit(f"control_montecarlo.py: --baseline {path}: {exc}") from None
+            out[f"paired_{name}_change_{c}"] = p["change"]
+            out[f"paired_{name}_se_{c}"] = p["se"]
+            if name == "rms":
+                out[f"paired_wins_{c}"] = p["wins"]
+                out[f"paired_n_{c}"] = p["n"]
+                print(
+                    f"[montecarlo] {c} against the baseline, per twin: RMS {100 * p['change']:+.1f} % "
+                    f"+- {100 * p['se']:.1f} % (se), lower on {p['wins']}/{p['n']} twins",
+                    file=sys.stderr,
+                )
 
 
 def _plot(runs, path: Path, ctrls=CONTROLLERS) -> None:
