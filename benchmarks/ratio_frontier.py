@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Where the H-ADRC's random / nominal RMS ratio goal (<= 1.3) can be met: a frontier.
 
-Issue 11 asks for H-ADRC's median RMS on the random twins to be <= 1.3 x its RMS on the
-nominal twin. The random twins carry camera noise (0.3-0.8 deg), the nominal twin none; the
+The control-quality goal (README, "Control quality") asks for H-ADRC's median RMS on the
+random twins to be <= 1.3 x its RMS on the nominal twin. The random twins carry camera noise (0.3-0.8 deg), the nominal twin none; the
 noise-driven error adds to the nominal error roughly in quadrature, so a controller that
 tracks the nominal twin worse meets the ratio more easily. This benchmark walks H-ADRC
 settings from the tuned defaults (config/control.yaml) to lower bandwidths, each on the same
@@ -38,7 +38,7 @@ import numpy as np
 
 RATIO_GOAL = 1.3
 SCALES = (0.9, 0.8, 0.7, 0.6)
-SLOW_WC, SLOW_WO = 6.0, 11.0  # rad/s on one joint (``joint J slower``)
+SLOW_WC, SLOW_WO = 6.0, 11.0  # rad/s on the slowed joints (``joint 3 slower``, ``joints 1, 5 slower``)
 
 
 def settings(scales=SCALES, joints=True):
