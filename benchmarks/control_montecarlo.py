@@ -84,9 +84,10 @@ def main(argv=None) -> int:
     from wbrd_sim.randomise import FACTORS, pinned_ranges
 
     names = [f for f in (a.only or a.without or "").split(",") if f]
-    unknown = sorted(set(names) - set(FACTORS))
-    if unknown:
-        ap.error(f"unknown factor(s) {unknown}; known: {', '.join(FACTORS)}")
+    try:  # names an unknown factor: pinned_ranges says which are known
+        pinned_ranges(names)
+    except ValueError as exc:
+        ap.error(str(exc))
     kept = names if a.only else [f for f in FACTORS if f not in names]
     pinned = pinned_ranges(kept)
     ctrls = [c for c in a.controllers.split(",") if c]
