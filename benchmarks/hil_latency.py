@@ -62,8 +62,8 @@ def main() -> int:
 
     from wbrd_bridge.protocol import FrameDecoder, Telemetry, stop_frame
     from wbrd_common import config as cfg
-    from wbrd_common import graph_plan, launcher
     from wbrd_common import ros as wros
+    from wbrd_launch import graph_plan, launcher
     from wbrd_sim.twin_board import TwinBoard
 
     config = cfg.config_dir()

@@ -14,8 +14,10 @@ import time
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence
 
-from wbrd_common import contract, graph_plan, lifeline
-from wbrd_common.supervisor import spawn
+from wbrd_launch.process_supervisor import spawn
+
+from wbrd_common import contract
+from wbrd_launch import graph_plan, lifeline
 
 ROOT = Path(__file__).resolve().parents[1]
 VENV = ROOT / ".venv"
@@ -69,7 +71,7 @@ def executable(pkg: str, exe: str) -> Path:
 
 
 def node_args(exe: str, *extra: str) -> List[str]:
-    """The --ros-args the launcher gives node ``exe`` (wbrd_common.graph_plan: namespace,
+    """The --ros-args the launcher gives node ``exe`` (wbrd_launch.graph_plan: namespace,
     its own file, robot.yaml), then ``extra`` (e.g. "-p", "key:=value", which wins)."""
     return [*graph_plan.ros_args(exe, config=CONFIG), *extra]
 

@@ -1,15 +1,16 @@
-"""The launch rules in Python (wbrd_common.graph_plan, launcher option parsing, the one
+"""The launch rules in Python (wbrd_launch.graph_plan, launcher option parsing, the one
 scenario lookup): pure, no processes."""
 
 import shlex
 from pathlib import Path
 
 import pytest
+from wbrd_launch.graph_plan import GraphOptions
 
 from graph_util import CONFIG, ROOT, VENV
-from wbrd_common import contract, graph_plan, launcher, scenarios
+from wbrd_common import contract, scenarios
 from wbrd_common.config import ConfigError
-from wbrd_common.graph_plan import GraphOptions
+from wbrd_launch import graph_plan, launcher
 
 
 def _names(mode, **opts):

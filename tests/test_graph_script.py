@@ -1,4 +1,4 @@
-"""The graph script ros2_ws/wbrd_graph.sh (which execs wbrd_common.launcher): usage errors,
+"""The graph script ros2_ws/wbrd_graph.sh (which execs wbrd_launch.launcher): usage errors,
 --dry-run, clean stop, crash handling, and no orphans (kill -9, terminal closed)."""
 
 import fcntl
@@ -12,10 +12,10 @@ import threading
 import time
 
 import pytest
+from wbrd_launch.graph_plan import GraphOptions
 
 from graph_util import CONFIG, ROOT, VENV, ros_env, wait_for
-from wbrd_common import graph_plan
-from wbrd_common.graph_plan import GraphOptions
+from wbrd_launch import graph_plan
 
 SCRIPT = ROOT / "ros2_ws" / "wbrd_graph.sh"
 

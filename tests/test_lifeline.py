@@ -1,5 +1,6 @@
-"""No orphans, piece by piece: a node's lifeline to the launcher (wbrd_common.lifeline) and
-the parent-death signal of the launcher's direct children (wbrd_common.supervisor.spawn)."""
+"""No orphans, piece by piece: a node's lifeline to the launcher (node side
+wbrd_common.lifeline, launcher side wbrd_launch.lifeline) and the parent-death signal of the launcher's
+direct children (wbrd_launch.process_supervisor.spawn)."""
 
 import os
 import signal
@@ -7,6 +8,8 @@ import subprocess
 import sys
 import textwrap
 import time
+
+from wbrd_launch.lifeline import launcher_env
 
 from graph_util import wait_for
 from wbrd_common import lifeline
@@ -40,7 +43,7 @@ def _gone_within(proc, seconds):
 
 
 def test_start_time_identifies_a_process():
-    me = lifeline.launcher_env()
+    me = launcher_env()
     assert me[lifeline.ENV_PID] == str(os.getpid())
     assert lifeline.is_alive(os.getpid(), me[lifeline.ENV_START])
     assert not lifeline.is_alive(os.getpid(), str(int(me[lifeline.ENV_START]) + 1))  # pid reused
@@ -49,7 +52,7 @@ def test_start_time_identifies_a_process():
 
 def test_node_stops_cleanly_when_the_launcher_dies():
     launcher = subprocess.Popen(["sleep", "60"])
-    node = _node(lifeline.launcher_env(launcher.pid))
+    node = _node(launcher_env(launcher.pid))
     assert node.stdout.readline().strip() == "watching"
     launcher.kill()
     launcher.wait()
@@ -58,7 +61,7 @@ def test_node_stops_cleanly_when_the_launcher_dies():
 
 
 def test_a_recycled_pid_is_not_the_launcher():
-    env = lifeline.launcher_env()
+    env = launcher_env()
     env[lifeline.ENV_START] = str(int(env[lifeline.ENV_START]) - 1)  # another process, same pid
     node = _node(env)
     assert node.stdout.readline().strip() == "watching"
@@ -68,7 +71,7 @@ def test_a_recycled_pid_is_not_the_launcher():
 
 def test_a_node_deaf_to_sigint_is_killed_after_the_grace():
     launcher = subprocess.Popen(["sleep", "60"])
-    node = _node(lifeline.launcher_env(launcher.pid), "stubborn")
+    node = _node(launcher_env(launcher.pid), "stubborn")
     assert node.stdout.readline().strip() == "watching"
     launcher.kill()
     launcher.wait()
@@ -94,7 +97,7 @@ def test_a_direct_child_dies_with_the_launcher():
             "-c",
             textwrap.dedent("""
         import subprocess, time
-        from wbrd_common.supervisor import spawn
+        from wbrd_launch.process_supervisor import spawn
         child = spawn(["sleep", "60"], None)
         print(child.pid, flush=True)
         time.sleep(60)

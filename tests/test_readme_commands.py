@@ -10,7 +10,7 @@ import shlex
 import pytest
 
 from graph_util import ROOT
-from wbrd_common import launcher
+from wbrd_launch import launcher
 
 DOCS = [ROOT / "README.md", ROOT / "benchmarks" / "README.md", ROOT / "firmware" / "README.md"]
 DOCS += sorted((ROOT / "src").glob("*/README.md"))

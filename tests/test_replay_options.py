@@ -1,10 +1,10 @@
 """The launcher's replay and Foxglove options become the player's / bridge's parameters
-(one place for CLI options: wbrd_common.launcher -> graph_plan)."""
+(one place for CLI options: wbrd_launch.launcher -> graph_plan)."""
 
 import pytest
 
 from graph_util import CONFIG, ROOT
-from wbrd_common import graph_plan, launcher
+from wbrd_launch import graph_plan, launcher
 
 
 def _params(argv):

@@ -3,14 +3,15 @@ packages are not on PyPI, so pip-only machines use ros2_ws/wbrd_graph.sh):
 
     ros2 launch ros2_ws/launch/wbrd.launch.py graph_mode:=sim controller:=pd cycles:=1
 
-The nodes, their packages and their --ros-args come from wbrd_common.graph_plan, the same
+The nodes, their packages and their --ros-args come from wbrd_launch.graph_plan, the same
 plan the launcher runs and `wbrd_graph.sh --dry-run` prints. The run ends when the
 controller (sim, hw) or the player (replay) exits. `ros2 launch` does its own process
 work; the launcher's extras (ordered stop, lifelines) are wbrd_graph.sh's.
 """
 
-from wbrd_common import graph_plan
-from wbrd_common.graph_plan import GraphOptions
+from wbrd_launch.graph_plan import GraphOptions
+
+from wbrd_launch import graph_plan
 
 ARGUMENTS = {  # launch argument -> (GraphOptions field, conversion); "" = config/ decides
     "controller": ("controller", str),
@@ -55,8 +56,9 @@ def _actions(context):
         from wbrd_common.scenarios import resolve_scenario
 
         values["scenario"] = str(resolve_scenario(values["scenario"]).resolve())
+    from wbrd_launch.launcher import dds_defaults
+
     from wbrd_common.config import config_dir
-    from wbrd_common.launcher import dds_defaults
 
     # the launcher's DDS defaults (the caller's environment wins), config/fastdds.xml included
     actions = [

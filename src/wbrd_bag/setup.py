@@ -20,8 +20,8 @@ setup(
         "console_scripts": [
             'wbrd_recorder = wbrd_bag.recorder_node:main',
             'wbrd_player = wbrd_bag.player_node:main',
-            'wbrd_report = wbrd_bag.report:main',
-            'wbrd_bag = wbrd_bag.recover:main',
+            'wbrd_report = wbrd_bag.report_cli:main',
+            'wbrd_bag = wbrd_bag.bag_cli:main',
             'wbrd_redrive = wbrd_bag.redrive:main',
             'wbrd_foxglove = wbrd_bag.foxglove_node:main',
         ],

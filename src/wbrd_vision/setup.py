@@ -19,8 +19,8 @@ setup(
     entry_points={
         "console_scripts": [
             'wbrd_camera = wbrd_vision.camera_node:main',
-            'wbrd_angles = wbrd_vision.cli:angles_main',
-            'wbrd_calibrate = wbrd_vision.cli:calibrate_main',
+            'wbrd_angles = wbrd_vision.angles_cli:main',
+            'wbrd_calibrate = wbrd_vision.calibrate_cli:main',
         ],
     },
 )

@@ -12,7 +12,8 @@ import yaml
 import synth
 from synth import Effects, err_deg, render
 from wbrd_vision import calibration as cal
-from wbrd_vision.cli import angles_main, calibrate_main
+from wbrd_vision.angles_cli import main as angles_main
+from wbrd_vision.calibrate_cli import main as calibrate_main
 from wbrd_vision.params import Calibration, load_vision_config
 from wbrd_vision.pipeline import MarkerPipeline
 

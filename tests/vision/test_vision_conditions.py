@@ -338,7 +338,7 @@ def test_calibrate_white_balance_from_a_reference_frame(tmp_path, cfg):
     that undo it; with auto white balance off, those gains alone make the warm frames valid."""
     import cv2
 
-    from wbrd_vision.cli import calibrate_main
+    from wbrd_vision.calibrate_cli import main as calibrate_main
     from wbrd_vision.params import load_vision_config
 
     rng = np.random.default_rng(12)

@@ -64,7 +64,11 @@ class FoxgloveBridge(Node):
 
 
 def main(args=None):
-    raise SystemExit(wros.spin_node(FoxgloveBridge, args=args))
+    raise SystemExit(
+        wros.spin_node(
+            FoxgloveBridge, args=args, node_help=wros.NodeHelp("wbrd_foxglove", __doc__, FoxgloveParams)
+        )
+    )
 
 
 if __name__ == "__main__":

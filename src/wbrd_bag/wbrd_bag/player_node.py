@@ -37,7 +37,6 @@ from typing import Dict, List, Optional
 import yaml
 from rclpy.node import Node
 
-from wbrd_common import lifeline
 from wbrd_common import ros as wros
 from wbrd_common.config import ConfigError
 from wbrd_common.contract import QoSSpec
@@ -304,40 +303,29 @@ def wros_duration(seconds: float):
     return Duration(nanoseconds=int(seconds * 1e9))
 
 
-def main(args=None):
-    import signal
-
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
-    lifeline.start()  # the launcher gone (SIGKILL, terminal closed): stop as on Ctrl-C
-    node = None
-    code = 0
+def _player() -> Player:
+    """The node; a bag that cannot be read is a configuration error (exit 2)."""
     try:
-        node = Player()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        why = node.wait(executor)
-        if why is not None:
-            print(f"[wbrd_player] {why}: not playing", flush=True)
-            code = EXIT_WAIT_TIMEOUT
-        else:
-            node.play(executor)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except (FileNotFoundError, ValueError) as exc:  # ConfigError is a ValueError
-        print(f"[wbrd_player] configuration error: {exc}", flush=True)
-        code = 2
-    except Exception:
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+        return Player()
+    except FileNotFoundError as exc:
+        raise ConfigError(f"wbrd_player: {exc}") from None
+
+
+def _run(node: Player, executor) -> int:
+    why = node.wait(executor)
+    if why is not None:
+        print(f"[wbrd_player] {why}: not playing", flush=True)
+        return EXIT_WAIT_TIMEOUT
+    node.play(executor)
+    return 0
+
+
+def main(args=None):
+    raise SystemExit(
+        wros.spin_node(
+            _player, args=args, run=_run, node_help=wros.NodeHelp("wbrd_player", __doc__, PlayerParams)
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -285,7 +285,11 @@ def _run(node: Recorder, executor) -> int:
 
 
 def main(args=None):
-    raise SystemExit(wros.spin_node(Recorder, args=args, run=_run))
+    raise SystemExit(
+        wros.spin_node(
+            Recorder, args=args, run=_run, node_help=wros.NodeHelp("wbrd_recorder", __doc__, RecorderParams)
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""``wbrd_bag recover DIR`` (alias ``reindex``): make a bag whose recorder was killed
+"""Recovery of a killed bag (the ``wbrd_bag recover DIR`` verb, alias ``reindex``,
+:mod:`wbrd_bag.bag_cli`): make a bag whose recorder was killed
 complete again, so that every reader (rosbags, the ``mcap`` library, ``ros2 bag``,
 Foxglove) opens it whole. No rclpy.
 
@@ -15,13 +16,10 @@ A complete bag is left as it is (``--force`` rewrites it anyway).
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Tuple
 
 import yaml
 from mcap.records import Channel, Message, Metadata, Schema
@@ -190,38 +188,3 @@ def recover(folder: Path, backup: bool = True, force: bool = False, compression:
         "files": report,
         "message_count": meta["rosbag2_bagfile_information"]["message_count"],
     }
-
-
-def main(argv: Optional[List[str]] = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="wbrd_bag", description="bag maintenance: recover/reindex a killed bag, info"
-    )
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    for name in ("recover", "reindex"):
-        p = sub.add_parser(name, help="rewrite a killed (unfinished) bag into a complete one")
-        p.add_argument("bag", type=Path, help="bag folder")
-        p.add_argument("--no-backup", action="store_true", help="do not keep the torn files as <file>.torn")
-        p.add_argument("--force", action="store_true", help="rewrite complete files too")
-        p.add_argument("--compression", default="zstd", help="zstd | lz4 | none")
-    p = sub.add_parser("info", help="topics, counts, time span and custom data of a bag (JSON)")
-    p.add_argument("bag", type=Path)
-    a = ap.parse_args(argv)
-    if not a.bag.exists():
-        print(f"wbrd_bag: no such bag: {a.bag}", file=sys.stderr)
-        return 2
-    try:
-        if a.cmd == "info":
-            from .bag_reader import bag_info
-
-            print(json.dumps(bag_info(a.bag)))
-            return 0
-        out = recover(a.bag, backup=not a.no_backup, force=a.force, compression=a.compression)
-    except (OSError, ValueError) as exc:
-        print(f"wbrd_bag {a.cmd}: {exc}", file=sys.stderr)
-        return 1
-    print(json.dumps(out))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -404,7 +404,11 @@ def _run(node: Bridge, executor) -> int:
 
 
 def main(args=None):
-    raise SystemExit(wros.spin_node(Bridge, args=args, run=_run))
+    raise SystemExit(
+        wros.spin_node(
+            Bridge, args=args, run=_run, node_help=wros.NodeHelp("wbrd_bridge", __doc__, BridgeParams)
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -109,7 +109,19 @@ OVERRIDES = {
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="wbrd_bringup", description=__doc__.splitlines()[0])
+    config = cfg.config_dir()
+    own = config / contract.NODE_CONFIG["wbrd_bringup"]
+    ap = argparse.ArgumentParser(
+        prog="wbrd_bringup",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=(
+            f"Reads (without --config-dir): {config / 'robot.yaml'} (the robot) and {own}\n"
+            "(section wbrd_bridge: port, baud; section wbrd_bringup: the thresholds below, each\n"
+            "option overriding its entry). Exit codes: 0 passed, 1 failed or stopped, 2 bad\n"
+            "arguments or configuration, 130 Ctrl-C."
+        ),
+    )
     ap.add_argument("--port", help="serial device or pyserial URL (default: the bridge's port in config)")
     ap.add_argument("--baud", type=int, help="default: the bridge's baud in config")
     ap.add_argument("--config-dir", type=Path, help="config folder read and written (default: the project's)")

@@ -1,14 +1,17 @@
-"""A node's lifeline to the launcher that started it: when the launcher is gone (killed
-with SIGKILL, its terminal closed), the node stops itself as the launcher would have stopped
-it (SIGINT: safe state, close(); SIGKILL if that does not end it within a grace time).
+"""A node's lifeline to the launcher that started it (the node side): when the launcher is
+gone (killed with SIGKILL, its terminal closed), the node stops itself as the launcher would
+have stopped it (SIGINT: safe state, close(); SIGKILL if that does not end it within a grace
+time).
 
-Pure (no rclpy). The launcher puts its pid and its start time (field 22 of
-``/proc/<pid>/stat``, so a recycled pid is not mistaken for it) in the environment of every
-node (:func:`launcher_env`); :func:`start`, called once by every node at start-up
+Pure (no rclpy). The launcher (``wbrd_launch.lifeline.launcher_env``) puts its pid and its
+start time (field 22 of ``/proc/<pid>/stat``, so a recycled pid is not mistaken for it) in
+the environment of every node; :func:`start`, called once by every node at start-up
 (``wbrd_common.ros.spin_node``), runs a daemon thread that checks them every ``interval``
 seconds. The direct child of the launcher also gets PR_SET_PDEATHSIG; the lifeline covers
 what that cannot: the node behind ``ros2 run``, which is the launcher's grandchild.
 
+This half stays in wbrd_common because every node runs it and nodes do not depend on the
+launcher package; the variable names and :func:`process_start_time` are shared with it.
 Outside the launcher (the variables unset) :func:`start` does nothing.
 """
 
@@ -36,15 +39,6 @@ def process_start_time(pid: int) -> Optional[str]:
     if fields[0] in ("Z", "X"):
         return None
     return fields[19]
-
-
-def launcher_env(pid: Optional[int] = None) -> Dict[str, str]:
-    """The variables naming launcher ``pid`` (default: this process) for its nodes."""
-    pid = os.getpid() if pid is None else pid
-    start_time = process_start_time(pid)
-    if start_time is None:
-        raise ProcessLookupError(f"process {pid} does not exist")
-    return {ENV_PID: str(pid), ENV_START: start_time}
 
 
 def is_alive(pid: int, start_time: Optional[str]) -> bool:

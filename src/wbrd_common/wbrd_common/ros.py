@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
@@ -266,11 +267,72 @@ def diagnostic_array(node, level: int, message: str, values: Mapping[str, Any], 
 
 
 # ---------------------------------------------------------------- life cycle
+@dataclass(frozen=True)
+class NodeHelp:
+    """What a node's ``--help`` prints: its name (= executable), the module docstring's
+    summary, and its typed parameter schema (plus the robot schema when ``robot``)."""
+
+    name: str
+    doc: Optional[str]
+    schema: Optional[type] = None
+    robot: bool = True
+
+
+def help_requested(args: Optional[Sequence[str]] = None) -> bool:
+    """``-h`` or ``--help`` among the arguments before ``--ros-args`` (default: sys.argv)."""
+    argv = list(sys.argv[1:] if args is None else args)
+    if "--ros-args" in argv:
+        argv = argv[: argv.index("--ros-args")]
+    return "-h" in argv or "--help" in argv
+
+
+def _defaults_text(value: Any) -> str:
+    if value is None or value == []:
+        return "(no default: must be set)"
+    return repr(value) if isinstance(value, str) else str(value)
+
+
+def help_text(h: NodeHelp) -> str:
+    """The ``--help`` text of a node: usage, summary, the params files it reads (in order,
+    later wins) and every parameter with its type, default (from those files) and meaning."""
+    from .robot_params import RobotParams
+    from .typed_config import _array_elem, fields_flat
+
+    config = cfg.config_dir()
+    own = contract.NODE_CONFIG.get(h.name)
+    files = ([config / "robot.yaml"] if h.robot else []) + ([config / own] if own else [])
+    summary = (h.doc or "").strip().split("\n\n")[0].strip()
+    defaults = cfg.flatten(cfg.load_node_params(h.name)) if files else {}
+    lines = [
+        f"usage: {h.name} [-h] [--ros-args [--params-file FILE ...] [-p NAME:=VALUE ...] [-r FROM:=TO ...]]",
+        "",
+        summary,
+        "",
+        "Parameters are declared with their defaults from (in order, later wins):",
+        *[f"  {f}" for f in files],
+        "then every --params-file (sections '/**/<node name>:' or '<node name>:'), then -p NAME:=VALUE.",
+        "A missing, unknown, mistyped or out-of-range value exits 2 naming the key and where it",
+        f"came from. The graph (ros2_ws/wbrd_graph.sh) starts this node in namespace {contract.NAMESPACE}.",
+    ]
+    sections = ([("robot parameters", RobotParams)] if h.robot else []) + (
+        [(f"{h.name} parameters", h.schema)] if h.schema is not None else []
+    )
+    for title, schema in sections:
+        lines += ["", f"{title}:"]
+        for ff in fields_flat(schema):
+            elem = _array_elem(ff.type)
+            tname = f"{elem.__name__}[]" if elem is not None else getattr(ff.type, "__name__", str(ff.type))
+            lines.append(f"  {ff.name} ({tname}, default {_defaults_text(defaults.get(ff.name))})")
+            lines.append(f"      {ff.spec.description()}")
+    return "\n".join(lines) + "\n"
+
+
 def spin_node(
     node_factory: Callable[[], Any],
     args: Optional[Sequence[str]] = None,
     executor_factory: Optional[Callable[[Any], Any]] = None,
     run: Optional[Callable[[Any, Any], Optional[int]]] = None,
+    node_help: Optional[NodeHelp] = None,
 ) -> int:
     """Init, build the node, spin until SIGINT/SIGTERM, shut down cleanly; exit code.
 
@@ -278,8 +340,15 @@ def spin_node(
     loop (lock-step twin, controller that exits when its gait is done) and returns the exit
     code. ``executor_factory(node)`` chooses the executor (default SingleThreadedExecutor).
     A ConfigError exits 2 with its message. (``with rclpy.init():`` does not work on
-    Jazzy, hence try/finally.)
+    Jazzy, hence try/finally.) ``-h``/``--help`` (before ``--ros-args``) prints ``node_help``'s
+    text (:func:`help_text`) and returns 0 before anything starts (no rclpy, no DDS).
     """
+    if help_requested(args):
+        if node_help is None:
+            print(f"usage: {os.path.basename(sys.argv[0] or 'wbrd')} [--ros-args ...]")
+        else:
+            print(help_text(node_help), end="")
+        return 0
     # rclpy's own SIGINT and SIGTERM handlers shut the context down and wake the executor
     # (a Python handler would only run once a blocked spin returns: never, on a dead /clock).
     rclpy.init(args=args)

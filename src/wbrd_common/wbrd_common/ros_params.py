@@ -46,6 +46,18 @@ def _params_files() -> List[str]:
     return [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
 
 
+def _p_overrides() -> Dict[str, str]:
+    """The ``-p NAME:=VALUE`` (``--param``) arguments of this process: name -> value text
+    (the last one of a name wins, as in rcl)."""
+    argv = sys.argv
+    out: Dict[str, str] = {}
+    for i, a in enumerate(argv[:-1]):
+        if a in ("-p", "--param") and ":=" in argv[i + 1]:
+            name, _, value = argv[i + 1].partition(":=")
+            out[name] = value
+    return out
+
+
 def _descriptor(ff: tc.FlatField) -> ParameterDescriptor:
     d = ParameterDescriptor(name=ff.name, description=ff.spec.description(), read_only=not ff.spec.dynamic)
     sp = ff.spec
@@ -62,10 +74,34 @@ def _descriptor(ff: tc.FlatField) -> ParameterDescriptor:
 
 
 def _where(node, key: Optional[str]) -> str:
-    files = tc.source_of(key, _params_files(), node.get_name()) if key else []
+    """Where the value of ``key`` came from: the ``-p`` override (which wins over every
+    file), else the last --params-file setting it, else the node's config file."""
+    name = node.get_name()
+    overrides = _p_overrides()
+    if key and key in overrides:
+        return f"{name}, -p {key}:={overrides[key]}"
+    files = tc.source_of(key, _params_files(), name) if key else []
     if files:
-        return f"{node.get_name()}, {files[-1]}"
-    return f"{node.get_name()}, -p override or config/{contract.NODE_CONFIG.get(node.get_name(), '?')}"
+        return f"{name}, {files[-1]}"
+    return f"{name}, config/{contract.NODE_CONFIG.get(name, '?')}"
+
+
+def _check_files(node, classes) -> None:
+    """Every value the --params-file files give this node, checked against the schema file
+    by file, so that a wrong type is an error naming the key and its file. (rcl merges the
+    files first: a later file's quoted "3.0" where the earlier gave 3.0 would otherwise be
+    dropped without a word, and the node would run on the earlier value.)"""
+    name = node.get_name()
+    fields = {ff.name: ff for cls in classes for ff in tc.fields_flat(cls)}
+    for f in _params_files():
+        try:
+            values = cfg.flatten(cfg.load_param_file(f, name))
+        except (OSError, ValueError) as exc:
+            raise cfg.ConfigError(f"{name}, {f}: {exc}") from None
+        for key, value in values.items():
+            ff = fields.get(key)
+            if ff is not None:
+                tc._convert(ff.type, value, ff.spec, key, f"{name}, {f}")
 
 
 def _initial_value(ff: tc.FlatField, default: Any) -> Any:
@@ -133,6 +169,7 @@ def declare_typed(node, schema: Optional[type], robot: bool = True) -> Tuple[Any
     from .robot_params import RobotParams
 
     classes = ([RobotParams] if robot else []) + ([schema] if schema is not None else [])
+    _check_files(node, classes)
     names = _declare_all(node, classes)
     _refuse_unknown(node)
     nested = _read_back(node, names)

@@ -312,7 +312,15 @@ def _run(node: ControllerNode, executor) -> int:
 
 
 def main(args=None) -> None:
-    raise SystemExit(wros.spin_node(ControllerNode, args=args, run=_run, executor_factory=_executor))
+    raise SystemExit(
+        wros.spin_node(
+            ControllerNode,
+            args=args,
+            run=_run,
+            executor_factory=_executor,
+            node_help=wros.NodeHelp("wbrd_controller", __doc__, ControllerParams),
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -392,7 +392,14 @@ class SimNode(Node):
 
 
 def main(args=None):
-    raise SystemExit(wros.spin_node(SimNode, args=args, run=lambda node, ex: node.run(ex)))
+    raise SystemExit(
+        wros.spin_node(
+            SimNode,
+            args=args,
+            run=lambda node, ex: node.run(ex),
+            node_help=wros.NodeHelp(NODE, __doc__, SimParams),
+        )
+    )
 
 
 if __name__ == "__main__":

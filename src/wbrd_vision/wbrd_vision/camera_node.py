@@ -235,7 +235,9 @@ class CameraNode(Node):
 
 
 def main(args=None):
-    raise SystemExit(wros.spin_node(CameraNode, args=args))
+    raise SystemExit(
+        wros.spin_node(CameraNode, args=args, node_help=wros.NodeHelp(NODE_NAME, __doc__, VisionParams))
+    )
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The graph launcher: parses the options of ``ros2_ws/wbrd_graph.sh`` (which execs it:
-``python -m wbrd_common.launcher [MODE] [options]``), takes every node's command line from
-``wbrd_common.graph_plan`` and runs them (``wbrd_common.supervisor``), or with ``--dry-run``
+``python -m wbrd_launch.launcher [MODE] [options]``), takes every node's command line from
+``wbrd_launch.graph_plan`` and runs them (``wbrd_launch.process_supervisor``), or with ``--dry-run``
 prints them. Pure (no rclpy).
 """
 
@@ -16,8 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
-from . import config as cfg
-from . import graph_plan, lifeline, scenarios
+from wbrd_common import config as cfg
+from wbrd_common import scenarios
+
+from . import graph_plan, lifeline
 from .graph_plan import GraphOptions
 
 PROG_ENV = "WBRD_GRAPH_PROG"  # the wrapper script's name, for the usage text
@@ -26,6 +28,7 @@ WHOLE = re.compile(r"^[0-9]+$")
 # Defaults for every node (the caller's environment wins): localhost-only discovery, and
 # Fast DDS over UDP: its shared-memory files outlive a killed process, UDP on loopback does not.
 DDS_DEFAULTS = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+HW_DOMAIN = 0  # hw mode's default ROS domain: ROS's own default (see default_domain)
 FASTDDS_PROFILE = "fastdds.xml"  # in config/: writer heartbeat 0.1 s (see the file)
 
 
@@ -39,7 +42,7 @@ def dds_defaults(config: Path) -> Dict[str, str]:
 
 
 def usage(prog: Optional[str] = None) -> str:
-    prog = prog or os.environ.get(PROG_ENV) or "python -m wbrd_common.launcher"
+    prog = prog or os.environ.get(PROG_ENV) or "python -m wbrd_launch.launcher"
     modes = "\n".join(f"  {m.name:<8} {m.description}" for m in graph_plan.GRAPH_MODES.values())
     return f"""usage: {prog} [MODE] [options]
 
@@ -57,7 +60,8 @@ options:
                               process publishes joint_states (wbrd_board_emulator
                               --joint-states, a motion-capture system)
   --realtime                  sim, hil: pace the twin to the wall clock (real_time_factor 1)
-  --port DEV                  hw: serial port of the TIVA board (required in hw mode);
+  --port DEV                  hw: serial port of the TIVA board (required in hw mode, but not
+                              checked by --dry-run: config/bridge.yaml's port is printed then);
                               hil: where the twin links its pty (default: a fresh /tmp path)
   --video-device DEV          hw: V4L2 camera (default: config/vision.yaml)
   --start                     hw, hil: start the gait on the first valid measurement (otherwise
@@ -81,7 +85,9 @@ options:
                               since the nodes run in namespace /wbrd
   --no-record                 do not start the MCAP recorder
   --bag-dir DIR               where the recorder writes (default: config/recorder.yaml)
-  --domain ID                 ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else a random one per run)
+  --domain ID                 ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID; else hw: 0, ROS's default,
+                              where processes started by hand meet the graph; other modes: a
+                              random one per run). The launcher prints what to export to join.
   --duration SEC              stop the graph after SEC seconds of wall time
   --no-exit-when-done         keep running after the gait is done
   --log-dir DIR               node logs (default: a fresh directory under /tmp)
@@ -198,7 +204,7 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
     if fox_port is not None and not (WHOLE.match(fox_port) and 1 <= int(fox_port) <= 65535):
         raise UsageError("--foxglove-port must be 1..65535")
     port, bag = val.get("--port"), val.get("--bag")
-    if mode == "hw":
+    if mode == "hw" and "--dry-run" not in flags:  # a dry run prints, it needs no hardware
         if not port:
             raise UsageError("hw mode needs --port DEV (the TIVA board's serial port)")
         if not os.path.exists(port):
@@ -285,6 +291,20 @@ def node_env(config: Path, domain: int, environ: Optional[Dict[str, str]] = None
     return env
 
 
+def default_domain(mode: str) -> int:
+    """The ROS domain of a run given neither ``--domain`` nor ``$ROS_DOMAIN_ID``: in hw mode
+    ROS's default, 0, where a process started by hand without ROS_DOMAIN_ID meets the graph
+    (``wbrd_board_emulator --joint-states``, a motion-capture system, a ros2 CLI); otherwise a
+    random one per run, so two twins on one machine do not hear each other."""
+    return HW_DOMAIN if mode == "hw" else random.randint(1, 100)
+
+
+def join_hint(domain: int, config: Path) -> str:
+    """The exports a process started by hand needs to meet the graph's nodes."""
+    env = {"ROS_DOMAIN_ID": str(domain), **dds_defaults(config)}
+    return " ".join(f"export {k}={shlex.quote(v)};" for k, v in env.items())
+
+
 def dry_run_text(settings: RunSettings) -> str:
     """What ``--dry-run`` prints: comment lines, then one command line per node (start order)."""
     nodes = graph_plan.plan(settings.mode, settings.options, config=settings.config)
@@ -301,7 +321,7 @@ def dry_run_text(settings: RunSettings) -> str:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    from .supervisor import Supervisor, missing_executables
+    from .process_supervisor import Supervisor, missing_executables
 
     try:
         s = parse_args(sys.argv[1:] if argv is None else argv)
@@ -323,7 +343,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             file=sys.stderr,
         )
         return 1
-    domain = s.domain if s.domain is not None else random.randint(1, 100)
+    domain = s.domain if s.domain is not None else default_domain(s.mode)
     log_dir = Path(s.log_dir or tempfile.mkdtemp(prefix="wbrd_graph."))
     log_dir.mkdir(parents=True, exist_ok=True)
     if s.options.record:
@@ -341,6 +361,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sup.say(
         f"graph mode={s.mode} ROS_DOMAIN_ID={domain} namespace={graph_plan.contract.NAMESPACE} logs={log_dir}"
     )
+    sup.say(f"other processes join this graph with: {join_hint(domain, s.config)}")
     return sup.run()
 
 

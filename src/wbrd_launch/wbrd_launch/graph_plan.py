@@ -1,7 +1,7 @@
 """What a run of the node graph starts: the node table per graph mode and each node's exact
 command line. Pure data and functions (no rclpy, no processes).
 
-The launcher (``wbrd_common.launcher``, behind ``ros2_ws/wbrd_graph.sh``), its ``--dry-run``,
+The launcher (``wbrd_launch.launcher``, behind ``ros2_ws/wbrd_graph.sh``), its ``--dry-run``,
 ``ros2_ws/launch/wbrd.launch.py`` and the tests all build their command lines here, so the
 node table, the namespace, the parameter-file order and the scenario lookup have one source.
 
@@ -31,8 +31,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from . import config as cfg
-from . import contract
+from wbrd_common import config as cfg
+from wbrd_common import contract
 
 Params = List[str]  # "key:=value" strings, each passed as `-p key:=value`
 

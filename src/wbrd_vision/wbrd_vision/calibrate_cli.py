@@ -1,10 +1,5 @@
-"""Command-line tools (no ROS): ``wbrd_angles`` and ``wbrd_calibrate``.
-
-wbrd_angles PATH [--literal] [--no-tracking] [--overlay-dir DIR] [--masks-dir DIR]
-            [--params FILE ...] [--max-frames N] [--json]
-    Runs the pipeline on an image, a folder of images, a video file or a camera
-    (/dev/videoN) and prints the angles per frame (deg; "nan" = not trusted), the search kind (full frame or tracking),
-    and the rejected blobs with their reasons, for tuning config/vision.yaml.
+"""wbrd_calibrate: camera, plane, zero-offset and white-balance calibration, no ROS (the
+maths is :mod:`wbrd_vision.calibration`).
 
 wbrd_calibrate intrinsics --images DIR|--camera DEV [--frames N] --pattern 9x6 --square 0.025 [--out F]
 wbrd_calibrate homography --image-points "u,v;u,v;u,v;u,v" --plane-points "x,z;x,z;x,z;x,z" [--out F]
@@ -19,103 +14,17 @@ wbrd_calibrate white --source PATH|DEV [--frames N] [--out F]
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from collections import Counter
 from pathlib import Path
 from typing import Any, List, Optional
 
-import cv2
 import numpy as np
 
 from . import calibration as cal
-from .literal import literal_angles
-from .params import VisionConfig, load_vision_config
+from .angles_cli import format_degrees
+from .params import load_vision_config
 from .pipeline import MarkerPipeline
 from .sources import SourceError, open_path
-
-
-def _fmt(a) -> str:
-    return " ".join(f"{np.degrees(x):+7.2f}" if np.isfinite(x) else "    nan" for x in a)
-
-
-def _config(params: List[str]) -> VisionConfig:
-    return load_vision_config(extra_files=params)
-
-
-def angles_main(argv: Optional[List[str]] = None) -> int:
-    ap = argparse.ArgumentParser(prog="wbrd_angles", description="Joint angles from marker images.")
-    ap.add_argument("path", help="image, folder of images, video file or /dev/videoN")
-    ap.add_argument("--literal", action="store_true", help="paper Algorithm 1 as printed")
-    ap.add_argument("--no-tracking", action="store_true", help="full-frame detection on every frame")
-    ap.add_argument("--params", action="append", default=[], help="extra params file (e.g. calibration)")
-    ap.add_argument("--overlay-dir", help="write overlay PNGs here")
-    ap.add_argument("--masks-dir", help="write the HSV colour masks of each frame here")
-    ap.add_argument("--max-frames", type=int, default=0)
-    ap.add_argument("--json", action="store_true", help="one JSON object per frame")
-    a = ap.parse_args(argv)
-    try:
-        cfg = _config(a.params)
-        src = open_path(a.path)
-    except (SourceError, ValueError) as exc:
-        print(f"wbrd_angles: {exc}", file=sys.stderr)
-        return 2
-    pipe = MarkerPipeline(cfg, tracking=not a.no_tracking)
-    from .overlay import draw_overlay
-
-    for d in (a.overlay_dir, a.masks_dir):
-        if d:
-            Path(d).mkdir(parents=True, exist_ok=True)
-    i = 0
-    valid = 0
-    while True:
-        fr = src.read()
-        if fr is None or (a.max_frames and i >= a.max_frames):
-            break
-        rgb, _ = fr
-        if a.literal:
-            ang, cents = literal_angles(rgb, cfg)
-            rec = {
-                "frame": i,
-                "method": "literal",
-                "angles_deg": [float(np.degrees(x)) for x in ang],
-                "centroids": len(cents),
-            }
-            line = f"{i:5d} literal  {_fmt(ang)}  centroids={len(cents)}"
-            m = None
-        else:
-            m = pipe.process(rgb)
-            ang = m.angles
-            rej = Counter(b.reason for b in m.blobs if b.reason)
-            rec = {
-                "frame": i,
-                "method": "hsv",
-                "search": m.search.value,
-                "angles_deg": [float(np.degrees(x)) for x in ang],
-                "side": m.side,
-                "seen": int(m.seen.sum()),
-                "rebuilt": int(m.rebuilt.sum()),
-                "rejected": dict(rej),
-            }
-            line = (
-                f"{i:5d} {m.search.value:7s} {_fmt(ang)}  side={m.side} seen={int(m.seen.sum())} "
-                f"rebuilt={int(m.rebuilt.sum())} rejected={dict(rej) or '-'}"
-            )
-        valid += int(np.all(np.isfinite(ang)))
-        print(json.dumps(rec) if a.json else line, flush=True)
-        if a.overlay_dir and m is not None:
-            cv2.imwrite(
-                str(Path(a.overlay_dir) / f"overlay_{i:05d}.png"),
-                cv2.cvtColor(draw_overlay(rgb, m), cv2.COLOR_RGB2BGR),
-            )
-        if a.masks_dir:
-            for c, mk in zip(cfg.palette, pipe.seg.masks(rgb)):
-                cv2.imwrite(str(Path(a.masks_dir) / f"mask_{i:05d}_{c}.png"), mk)
-        i += 1
-    src.close()
-    if not a.json:
-        print(f"# {i} frames, {valid} with all 5 joints valid")
-    return 0 if i else 1
 
 
 # ---------------------------------------------------------------------- calibrate
@@ -142,7 +51,7 @@ def _frames(path: str, n: int):
     return out
 
 
-def calibrate_main(argv: Optional[List[str]] = None) -> int:
+def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(
         prog="wbrd_calibrate", description="Camera / plane / zero-offset calibration."
     )
@@ -196,7 +105,7 @@ def calibrate_main(argv: Optional[List[str]] = None) -> int:
             samples = [pipe.process(im).angles for im in _frames(a.source, a.frames)]
             off = cal.zero_offsets(samples)
             cal.write_calibration(out, {"zero_offsets_deg": np.degrees(off)})
-            print(f"zero offsets (deg) from {len(samples)} frames: {_fmt(off)}")
+            print(f"zero offsets (deg) from {len(samples)} frames: {format_degrees(off)}")
     except (ValueError, SourceError) as exc:
         print(f"wbrd_calibrate: {exc}", file=sys.stderr)
         return 2
@@ -205,4 +114,4 @@ def calibrate_main(argv: Optional[List[str]] = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(angles_main())
+    sys.exit(main())
