@@ -21,30 +21,28 @@ def _console_scripts():
 
 @pytest.fixture(scope="module")
 def install(tmp_path_factory):
+    """``cd ros2_ws && ../.venv/bin/colcon build`` as the README shows it, in a checkout-like
+    folder (ros2_ws/src -> src, .venv -> the venv) and a new user's environment: nothing
+    exported (no AMENT_PREFIX_PATH, no CMAKE_PREFIX_PATH; wbrd_interfaces finds the
+    checkout's .venv itself)."""
     base = tmp_path_factory.mktemp("colcon")
+    (base / "ros2_ws").mkdir()
+    (base / "ros2_ws" / "src").symlink_to(ROOT / "src")
+    (base / ".venv").symlink_to(VENV)
     env = ros_env(0)
-    env.update(AMENT_PREFIX_PATH=str(VENV), CMAKE_PREFIX_PATH=str(VENV))  # the wheels are the underlay
+    for key in ("AMENT_PREFIX_PATH", "CMAKE_PREFIX_PATH", "COLCON_PREFIX_PATH", "PYTHONPATH"):
+        env.pop(key, None)
     r = subprocess.run(
-        [
-            str(VENV / "bin" / "colcon"),
-            "--log-base",
-            str(base / "log"),
-            "build",
-            "--base-paths",
-            str(ROOT / "ros2_ws" / "src"),
-            "--build-base",
-            str(base / "build"),
-            "--install-base",
-            str(base / "install"),
-        ],
+        "cd ros2_ws && ../.venv/bin/colcon build",
+        shell=True,
         cwd=base,
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=900,
         env=env,
     )
     assert r.returncode == 0, r.stdout + r.stderr
-    return base / "install"
+    return base / "ros2_ws" / "install"
 
 
 def test_every_executable_lands_where_ros2_run_looks(install):
@@ -56,6 +54,7 @@ def test_every_executable_lands_where_ros2_run_looks(install):
         "wbrd_vision",
         "wbrd_bridge",
         "wbrd_bag",
+        "wbrd_launch",
     }
     n = 0
     for pkg, exes in scripts.items():

@@ -19,7 +19,7 @@ from typing import Any, Dict, List, Optional, Sequence
 from wbrd_common import config as cfg
 from wbrd_common import scenarios
 
-from . import graph_plan, lifeline
+from . import graph_plan, lifeline, scenario_list
 from .graph_plan import GraphOptions
 
 PROG_ENV = "WBRD_GRAPH_PROG"  # the wrapper script's name, for the usage text
@@ -92,6 +92,7 @@ options:
   --no-exit-when-done         keep running after the gait is done
   --log-dir DIR               node logs (default: a fresh directory under /tmp)
   --dry-run                   print every node's command line (start order) and exit
+  --list-scenarios            list the twin scenarios (--scenario NAME) and exit
   -h, --help                  this text
 """
 
@@ -112,6 +113,7 @@ class RunSettings:
     log_dir: Optional[str] = None
     dry_run: bool = False
     help: bool = False
+    list_scenarios: bool = False
 
 
 _VALUED = (
@@ -153,6 +155,8 @@ def parse_args(argv: Sequence[str], environ: Optional[Dict[str, str]] = None) ->
         a = args.pop(0)
         if a in ("-h", "--help"):
             return RunSettings(mode, GraphOptions(), cfg.config_dir(), help=True)
+        if a == "--list-scenarios":
+            return RunSettings(mode, GraphOptions(), cfg.config_dir(), list_scenarios=True)
         if a in _FLAGS:
             flags.add(a)
         elif a in _VALUED or a in _REPEATED:
@@ -331,6 +335,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return 2
     if s.help:
         print(usage(), end="")
+        return 0
+    if s.list_scenarios:
+        print(scenario_list.listing(s.config), end="")
         return 0
     if s.dry_run:
         print(dry_run_text(s), end="")
