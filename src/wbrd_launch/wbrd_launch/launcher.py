@@ -325,7 +325,7 @@ def dry_run_text(settings: RunSettings) -> str:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    from .process_supervisor import Supervisor, missing_executables
+    from .process_supervisor import ProcessSupervisor, missing_executables
 
     try:
         s = parse_args(sys.argv[1:] if argv is None else argv)
@@ -358,7 +358,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             Path(graph_plan.with_defaults(s.options, s.config).bag_dir).mkdir(parents=True, exist_ok=True)
         except OSError:
             pass  # the recorder reports it in one line and acts on its on_failure option
-    sup = Supervisor(
+    sup = ProcessSupervisor(
         nodes,
         graph_plan.graph_mode(s.mode).ends_run,
         node_env(s.config, domain),

@@ -86,7 +86,7 @@ class Running:
         self.name = launch.name
 
 
-class Supervisor:
+class ProcessSupervisor:
     """Runs a plan: start in order, watch, stop in reverse order; ``run()`` -> exit code."""
 
     def __init__(
