@@ -43,7 +43,15 @@ def _is_node_side(path: Path) -> bool:
 
 def test_the_scan_sees_the_packages():
     pkgs = {p.parent.name for p in MODULES}
-    assert {"wbrd_common", "wbrd_control", "wbrd_sim", "wbrd_vision", "wbrd_bridge", "wbrd_bag", "wbrd_launch"} <= pkgs
+    assert {
+        "wbrd_common",
+        "wbrd_control",
+        "wbrd_sim",
+        "wbrd_vision",
+        "wbrd_bridge",
+        "wbrd_bag",
+        "wbrd_launch",
+    } <= pkgs
     assert len(MODULES) > 40
 
 
