@@ -13,6 +13,7 @@ import shlex
 from pathlib import Path
 
 import pytest
+import yaml
 
 from graph_util import CONFIG, ROOT
 from wbrd_common import config as cfg
@@ -188,7 +189,7 @@ def _figures():
 
 def _config_value(file: str, key: str):
     """``key`` (dotted) in any section of config/``file``."""
-    doc = cfg._read_yaml(CONFIG / file)
+    doc = yaml.safe_load((CONFIG / file).read_text())
     for section in doc.values():
         flat = cfg.flatten((section or {}).get("ros__parameters") or {})
         if key in flat:
