@@ -39,3 +39,20 @@
     measurement_timeout: 3.0     # s without a new measurement: error
     first_timeout: 30.0          # s for the first measurement (DDS discovery, camera start)
     reply_timeout: 0.5           # s for the board's telemetry reply to a frame
+
+# The board's own constants: the firmware build writes them into a header
+# (firmware/tools/gen_config.py, run by firmware/Makefile) and the Python board core
+# (wbrd_bridge.board.board_params: the emulator, the twin's board) reads them here. Change a
+# value, rebuild and reflash the board.
+/**/wbrd_board:
+  ros__parameters:
+    watchdog: 0.25               # s without an accepted frame -> every PWM 0, pumps holding
+    hw_watchdog_stage: 0.1       # s, WDT0 time-out: a hung main loop -> outputs safe after one, chip reset after two
+    estop_debounce: 0.005        # s the e-stop loop must read a new state (1 ms samples) before it counts
+    duty_cap: 255                # counts: the board never drives |duty| above this (clips)
+    seal_on_kpa: 40.0            # kPa below ambient: a cup counts as sealed at or above this ...
+    seal_off_kpa: 25.0           # ... and unsealed at or below this (hysteresis)
+    vacuum_full_scale_kpa: 100.0 # kPa: the vacuum sensor's 3.3 V (ADC 4095)
+    vacuum_saturated_counts: 4090  # ADC counts: a reading at or above is "sensor saturated" (reported, not a fault)
+    vacuum_model_kpa: 60.0       # boards without sensors (QEMU, the emulator): the cup model's level ...
+    vacuum_model_tau: 0.1        # s ... and time constant

@@ -4,26 +4,35 @@
 #   make qemu       build/lm3s6965/wbrd_fw.elf (QEMU lm3s6965evb)
 #   make qemu-test  the conformance suite and the bridge's fault tests, each against the Python
 #                   board core and the firmware in QEMU (tests/firmware, tests/test_bridge_faults.py)
+#   make flash      lm4flash the TM4C1294 image onto an EK-TM4C1294XL (FLASH_DRY_RUN=1: print the command)
+# The board constants come from config/bridge.yaml (section wbrd_board): tools/gen_config.py
+# writes them into $(BUILD)/wbrd_config.h, never committed.
 BUILD ?= build
 ROOT := $(abspath ..)
-CORE_SRC := core/crc16.c core/frame.c core/board.c core/vacuum_model.c
+PYTHON ?= python3
+CONFIG := $(BUILD)/wbrd_config.h
+CORE_SRC := core/crc16.c core/frame.c core/board.c core/estop.c core/vacuum_model.c
 APP_SRC := core/app.c port/cortexm/startup.c port/cortexm/main.c port/cortexm/uart0.c port/cortexm/systick.c \
-  port/cortexm/hal_cortexm.c
+  port/cortexm/hal_cortexm.c port/cortexm/wdt0.c port/cortexm/reset_note.c
 WARN := -std=c11 -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion
 
 CROSS := arm-none-eabi-
-ARM_COMMON := -mthumb -Os -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs -Icore -Iport/cortexm $(WARN)
+ARM_COMMON := -mthumb -Os -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs -Icore -Iport/cortexm \
+  -I$(BUILD) $(WARN)
 M4F := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 M3 := -mcpu=cortex-m3 -mfloat-abi=soft
 
-.PHONY: all test tm4c1294 qemu qemu-test clean
+.PHONY: all test tm4c1294 qemu qemu-test flash clean
 all: test tm4c1294 qemu
 
+$(CONFIG): $(ROOT)/config/bridge.yaml tools/gen_config.py | $(BUILD)/host
+	$(PYTHON) tools/gen_config.py $(ROOT)/config/bridge.yaml $@
+
 # ---------------------------------------------------------------- host tests
-HOST_CFLAGS := -O2 -g $(WARN) -Icore -fsanitize=address,undefined -fno-sanitize-recover=all
-$(BUILD)/host/test_core: test/test_core.c $(CORE_SRC) core/*.h | $(BUILD)/host
+HOST_CFLAGS := -O2 -g $(WARN) -Icore -I$(BUILD) -fsanitize=address,undefined -fno-sanitize-recover=all
+$(BUILD)/host/test_core: test/test_core.c $(CORE_SRC) core/*.h $(CONFIG) | $(BUILD)/host
 	gcc $(HOST_CFLAGS) -o $@ test/test_core.c $(CORE_SRC) -lcmocka
-$(BUILD)/host/wbrd_decode: test/wbrd_decode.c $(CORE_SRC) core/*.h | $(BUILD)/host
+$(BUILD)/host/wbrd_decode: test/wbrd_decode.c $(CORE_SRC) core/*.h $(CONFIG) | $(BUILD)/host
 	gcc $(HOST_CFLAGS) -o $@ test/wbrd_decode.c $(CORE_SRC)
 test: $(BUILD)/host/test_core $(BUILD)/host/wbrd_decode
 	$(BUILD)/host/test_core test/golden_frames.txt
@@ -31,7 +40,8 @@ test: $(BUILD)/host/test_core $(BUILD)/host/wbrd_decode
 # ---------------------------------------------------------------- TM4C1294
 TM4C := $(BUILD)/tm4c1294
 TM4C_SRC := $(CORE_SRC) $(APP_SRC) port/tm4c1294/hal_tm4c1294.c
-$(TM4C)/wbrd_fw.elf: $(TM4C_SRC) core/*.h port/cortexm/*.h port/tm4c1294/*.h port/tm4c1294/tm4c1294.ld port/cortexm/sections.ld | $(TM4C)
+$(TM4C)/wbrd_fw.elf: $(TM4C_SRC) core/*.h port/cortexm/*.h port/tm4c1294/*.h port/tm4c1294/tm4c1294.ld port/cortexm/sections.ld \
+  $(CONFIG) | $(TM4C)
 	$(CROSS)gcc $(ARM_COMMON) $(M4F) -Iport/tm4c1294 -Wl,--gc-sections -Wl,-Map,$(TM4C)/wbrd_fw.map \
 	  -Lport/cortexm -T port/tm4c1294/tm4c1294.ld -o $@ $(TM4C_SRC) -lgcc
 tm4c1294: $(TM4C)/wbrd_fw.elf
@@ -42,12 +52,29 @@ tm4c1294: $(TM4C)/wbrd_fw.elf
 # ---------------------------------------------------------------- QEMU lm3s6965evb
 LM3S := $(BUILD)/lm3s6965
 LM3S_SRC := $(CORE_SRC) $(APP_SRC) port/lm3s6965/hal_lm3s6965.c
-$(LM3S)/wbrd_fw.elf: $(LM3S_SRC) core/*.h port/cortexm/*.h port/lm3s6965/lm3s6965.ld port/cortexm/sections.ld | $(LM3S)
-	$(CROSS)gcc $(ARM_COMMON) $(M3) -Wl,--gc-sections -Lport/cortexm -T port/lm3s6965/lm3s6965.ld -o $@ $(LM3S_SRC) -lgcc
+# WBRD_TEST_HOOKS: the test frame (fault and hang injection) exists in this QEMU image only.
+$(LM3S)/wbrd_fw.elf: $(LM3S_SRC) core/*.h port/cortexm/*.h port/lm3s6965/lm3s6965.ld port/cortexm/sections.ld \
+  $(CONFIG) | $(LM3S)
+	$(CROSS)gcc $(ARM_COMMON) $(M3) -DWBRD_TEST_HOOKS -Wl,--gc-sections -Lport/cortexm -T port/lm3s6965/lm3s6965.ld -o $@ $(LM3S_SRC) -lgcc
 	$(CROSS)size $@
 qemu: $(LM3S)/wbrd_fw.elf
 qemu-test: qemu $(BUILD)/host/wbrd_decode
 	cd $(ROOT) && WBRD_REQUIRE_FIRMWARE=1 bash scripts/test.sh tests/firmware tests/test_bridge_faults.py -q -s
+
+# ---------------------------------------------------------------- flash (EK-TM4C1294XL over its ICDI)
+# lm4flash (Debian lm4flash) writes the .bin at address 0 over the debug USB; the udev rule
+# scripts/setup_firmware.sh installs lets a non-root user open the ICDI (1cbe:00fd).
+ICDI := 1cbe:00fd
+FLASH_CMD := lm4flash -v $(TM4C)/wbrd_fw.bin
+flash: tm4c1294
+ifeq ($(FLASH_DRY_RUN),1)
+	@echo "$(FLASH_CMD)"
+else
+	@command -v lm4flash >/dev/null || { echo "flash: lm4flash not installed (bash scripts/setup_firmware.sh)" >&2; exit 1; }
+	@if command -v lsusb >/dev/null && ! lsusb -d $(ICDI) >/dev/null; then \
+	  echo "flash: no EK-TM4C1294XL found (no USB device $(ICDI)): plug its DEBUG USB port into this PC" >&2; exit 1; fi
+	$(FLASH_CMD)
+endif
 
 $(BUILD)/host $(TM4C) $(LM3S):
 	mkdir -p $@

@@ -1,9 +1,12 @@
 #include "app.h"
 
 #include "board.h"
+#include "estop.h"
 #include "hal.h"
+#include "wbrd_config.h"
 
 static wbrd_board_t board; /* static, not on the stack: no heap, bounded stack */
+static wbrd_estop_filter_t estop;
 
 static void apply_outputs(void)
 {
@@ -18,35 +21,52 @@ void wbrd_app_run(void)
     wbrd_board_config_t cfg;
     wbrd_board_default_config(&cfg);
     wbrd_board_init(&board, &cfg);
+    wbrd_estop_filter_init(&estop, WBRD_ESTOP_DEBOUNCE_MS);
     hal_init();
+    hal_boot_info(&board.boot);
+    board.fault_input = hal_fault_input();
+    wbrd_board_tick(&board, 0, board.vacuum_q8);
     apply_outputs();
     uint32_t ticked = hal_millis(), last_tx = ticked;
-    uint8_t tx[WBRD_TELEMETRY_LEN];
-    /* Power-on telemetry at once (watchdog tripped, seq 0), before any reply: a PC whose
-     * port stays open across a board reset sees the reset even if its next frame re-arms
-     * the board (the reply to that frame no longer shows the trip). */
+    uint8_t tx[WBRD_REPLY_MAX];
+    /* Power-on: the boot frame (reset cause, clock), then telemetry (watchdog tripped,
+     * seq 0), before any reply: a PC whose port stays open across a board reset sees the
+     * reset and its cause even if its next frame re-arms the board. */
+    wbrd_board_boot_frame(&board, tx);
+    hal_uart_write(tx, WBRD_BOOT_LEN);
     wbrd_board_telemetry_frame(&board, tx);
-    hal_uart_write(tx, sizeof tx);
+    hal_uart_write(tx, WBRD_TELEMETRY_LEN);
     for (;;) {
         uint32_t now = hal_millis();
-        while (ticked != now) { /* every millisecond, also the ones a slow loop missed */
+        if (ticked != now)
+            hal_watchdog_feed(); /* only a loop that runs and sees the tick advance feeds it */
+        while (ticked != now) {  /* every millisecond, also the ones a slow loop missed */
             uint16_t vac[2];
             ticked++;
-            board.estop_input = hal_estop_input();
+            board.estop_input = wbrd_estop_filter_step(&estop, hal_estop_open());
             board.fault_input = hal_fault_input();
             hal_read_vacuum(vac);
+            board.saturated_input = hal_sensor_saturated();
             wbrd_board_tick(&board, ticked, vac);
         }
         int c;
         while ((c = hal_uart_getc()) >= 0) {
-            if (wbrd_board_rx(&board, (uint8_t)c, tx)) {
-                hal_uart_write(tx, sizeof tx);
+            uint8_t op;
+            size_t n = wbrd_board_rx(&board, (uint8_t)c, tx, &op);
+            if (n) {
+                hal_uart_write(tx, n);
                 last_tx = now;
             }
+#ifdef WBRD_TEST_HOOKS
+            if (op)
+                hal_test_inject(op);
+#else
+            (void)op;
+#endif
         }
         if (now - last_tx >= WBRD_TELEMETRY_PERIOD_MS) {
             wbrd_board_telemetry_frame(&board, tx);
-            hal_uart_write(tx, sizeof tx);
+            hal_uart_write(tx, WBRD_TELEMETRY_LEN);
             last_tx = now;
         }
         apply_outputs();

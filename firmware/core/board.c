@@ -2,12 +2,20 @@
 
 #include <string.h>
 
+#include "wbrd_config.h"
+
 void wbrd_board_default_config(wbrd_board_config_t *cfg)
 {
-    cfg->watchdog_ms = 250;
+    cfg->watchdog_ms = WBRD_WATCHDOG_MS;
     cfg->safe_pumps = WBRD_PUMPS_HOLD;
-    cfg->seal_on_q8 = 40u * 256u;
-    cfg->seal_off_q8 = 25u * 256u;
+    cfg->seal_on_q8 = (uint16_t)WBRD_SEAL_ON_Q8;
+    cfg->seal_off_q8 = (uint16_t)WBRD_SEAL_OFF_Q8;
+    cfg->duty_cap = (uint8_t)WBRD_DUTY_CAP;
+}
+
+static int16_t capped(int16_t u, uint8_t cap)
+{
+    return u > cap ? (int16_t)cap : u < -cap ? (int16_t)-cap : u;
 }
 
 static void drive(wbrd_board_t *b)
@@ -19,7 +27,7 @@ static void drive(wbrd_board_t *b)
         return;
     }
     for (int j = 0; j < WBRD_N_JOINTS; j++)
-        b->duty[j] = b->cmd.enable ? b->cmd.duty[j] : 0;
+        b->duty[j] = b->cmd.enable ? capped(b->cmd.duty[j], b->cfg.duty_cap) : 0;
     b->pumps = b->cmd.pumps;
 }
 
@@ -97,6 +105,7 @@ void wbrd_board_telemetry(wbrd_board_t *b, wbrd_telemetry_t *t)
     t->estop = b->estop;
     t->fault = b->fault;
     t->frame_error = b->dec.crc_errors != b->errors_seen;
+    t->saturated = b->saturated_input;
     t->errors = (uint8_t)b->dec.crc_errors;
     t->rejected = b->rejected;
     b->errors_seen = b->dec.crc_errors;
@@ -109,14 +118,33 @@ void wbrd_board_telemetry_frame(wbrd_board_t *b, uint8_t out[WBRD_TELEMETRY_LEN]
     wbrd_encode_telemetry(&t, out);
 }
 
-bool wbrd_board_rx(wbrd_board_t *b, uint8_t byte, uint8_t out[WBRD_TELEMETRY_LEN])
+void wbrd_board_boot_frame(const wbrd_board_t *b, uint8_t out[WBRD_BOOT_LEN])
+{
+    wbrd_encode_boot(&b->boot, out);
+}
+
+size_t wbrd_board_rx(wbrd_board_t *b, uint8_t byte, uint8_t out[WBRD_REPLY_MAX], uint8_t *test_op)
 {
     wbrd_frame_t f;
-    if (!wbrd_decoder_push(&b->dec, byte, &f) || f.type != WBRD_TYPE_COMMAND)
-        return false;
-    wbrd_board_handle(b, &f.u.cmd);
-    wbrd_board_telemetry_frame(b, out);
-    return true;
+    *test_op = 0;
+    if (!wbrd_decoder_push(&b->dec, byte, &f))
+        return 0;
+#ifdef WBRD_TEST_HOOKS
+    if (f.type == WBRD_TYPE_TEST) {
+        *test_op = f.u.test_op;
+        return 0;
+    }
+#endif
+    if (f.type != WBRD_TYPE_COMMAND)
+        return 0;
+    bool tripped = b->watchdog;
+    size_t n = 0;
+    if (wbrd_board_handle(b, &f.u.cmd) && tripped) {
+        wbrd_board_boot_frame(b, out);
+        n = WBRD_BOOT_LEN;
+    }
+    wbrd_board_telemetry_frame(b, out + n);
+    return n + WBRD_TELEMETRY_LEN;
 }
 
 void wbrd_pwm_outputs(const wbrd_board_t *b, uint32_t period, uint32_t high[WBRD_N_JOINTS], uint8_t *dir_bits)

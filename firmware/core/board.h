@@ -4,18 +4,21 @@
 #ifndef WBRD_BOARD_H
 #define WBRD_BOARD_H
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "frame.h"
 
 #define WBRD_SEQ_WINDOW 127u  /* accepted: seq 1..127 ahead of the last accepted, mod 256 */
 #define WBRD_PUMPS_HOLD 0x3u  /* both pumps on (holding) */
+#define WBRD_REPLY_MAX (WBRD_BOOT_LEN + WBRD_TELEMETRY_LEN)
 
 typedef struct {
     uint32_t watchdog_ms;  /* no accepted frame for this long -> trip (default 250) */
     uint8_t safe_pumps;    /* pump outputs on a trip (default both holding) */
     uint16_t seal_on_q8;   /* sealed at >= this vacuum, kPa * 256 (default 40 kPa) */
     uint16_t seal_off_q8;  /* unsealed at <= this (default 25 kPa) */
+    uint8_t duty_cap;      /* |duty| driven at most (clipped above; default 255) */
 } wbrd_board_config_t;
 
 typedef struct {
@@ -25,7 +28,9 @@ typedef struct {
     wbrd_command_t cmd;     /* the last accepted frame */
     uint8_t seq;            /* its seq */
     bool watchdog, estop, fault;
-    bool estop_input, fault_input; /* board inputs, set by the port */
+    bool estop_input, fault_input; /* board inputs, set by the port (e-stop debounced) */
+    bool saturated_input;          /* a vacuum sensor at its rail: reported, not a fault */
+    wbrd_boot_t boot;              /* reset cause and clock status, set by the port at boot */
     int16_t duty[WBRD_N_JOINTS];   /* driven now */
     uint8_t pumps;                 /* driven now */
     uint16_t vacuum_q8[2];
@@ -35,6 +40,7 @@ typedef struct {
     uint32_t accepted;             /* frames accepted (for tests) */
 } wbrd_board_t;
 
+/* The constants of config/bridge.yaml (section wbrd_board, via the generated wbrd_config.h). */
 void wbrd_board_default_config(wbrd_board_config_t *cfg);
 void wbrd_board_init(wbrd_board_t *b, const wbrd_board_config_t *cfg);
 /* Advance to now_ms with the current vacuum reading (kPa * 256 per cup): hysteresis,
@@ -42,9 +48,12 @@ void wbrd_board_init(wbrd_board_t *b, const wbrd_board_config_t *cfg);
 void wbrd_board_tick(wbrd_board_t *b, uint32_t now_ms, const uint16_t vacuum_q8[2]);
 /* One CRC-valid command frame -> accepted? */
 bool wbrd_board_handle(wbrd_board_t *b, const wbrd_command_t *c);
-/* One byte from the PC; true when a telemetry reply is in out (after every CRC-valid
- * command frame, accepted or refused). */
-bool wbrd_board_rx(wbrd_board_t *b, uint8_t byte, uint8_t out[WBRD_TELEMETRY_LEN]);
+/* One byte from the PC -> bytes to send back in out (0 = none): after every CRC-valid
+ * command frame the telemetry reply (accepted or refused), preceded by the boot frame when
+ * that frame re-armed the board (watchdog tripped -> armed: at activation, the PC learns
+ * why the board last reset). In a test build a test frame sets *test_op (else 0). */
+size_t wbrd_board_rx(wbrd_board_t *b, uint8_t byte, uint8_t out[WBRD_REPLY_MAX], uint8_t *test_op);
+void wbrd_board_boot_frame(const wbrd_board_t *b, uint8_t out[WBRD_BOOT_LEN]);
 void wbrd_board_telemetry(wbrd_board_t *b, wbrd_telemetry_t *t);
 void wbrd_board_telemetry_frame(wbrd_board_t *b, uint8_t out[WBRD_TELEMETRY_LEN]);
 /* Driven duty -> PWM high-time counts for a period of `period` counts, and direction pins. */

@@ -17,7 +17,15 @@ static void drop(wbrd_decoder_t *d, uint8_t n)
 
 static uint8_t frame_len(uint8_t type)
 {
-    return type == WBRD_TYPE_COMMAND ? WBRD_COMMAND_LEN : type == WBRD_TYPE_TELEMETRY ? WBRD_TELEMETRY_LEN : 0;
+    switch (type) {
+    case WBRD_TYPE_COMMAND: return WBRD_COMMAND_LEN;
+    case WBRD_TYPE_TELEMETRY: return WBRD_TELEMETRY_LEN;
+    case WBRD_TYPE_BOOT: return WBRD_BOOT_LEN;
+#ifdef WBRD_TEST_HOOKS
+    case WBRD_TYPE_TEST: return WBRD_TEST_LEN;
+#endif
+    default: return 0;
+    }
 }
 
 /* |u| j1..j5 and direction bits -> signed duty (direction 1 = positive; |u| 0 -> 0). */
@@ -52,6 +60,14 @@ static void decode_body(const uint8_t *b, wbrd_frame_t *f)
         c->estop_reset = b[9] & WBRD_FLAG_ESTOP_RESET;
         c->reserved = (uint32_t)(b[7] & WBRD_RESERVED_DIRECTION) << 16 | (uint32_t)(b[8] & WBRD_RESERVED_PUMPS) << 8
                       | (b[9] & WBRD_RESERVED_FLAGS);
+    } else if (b[0] == WBRD_TYPE_BOOT) {
+        f->u.boot.cause = b[1];
+        f->u.boot.vector = b[2];
+        f->u.boot.clock = b[3];
+#ifdef WBRD_TEST_HOOKS
+    } else if (b[0] == WBRD_TYPE_TEST) {
+        f->u.test_op = b[1];
+#endif
     } else {
         wbrd_telemetry_t *t = &f->u.tel;
         uint8_t s = b[9];
@@ -64,6 +80,7 @@ static void decode_body(const uint8_t *b, wbrd_frame_t *f)
         t->estop = s & 8u;
         t->fault = s & 16u;
         t->frame_error = s & 32u;
+        t->saturated = s & 64u;
         t->vacuum_kpa[0] = b[10];
         t->vacuum_kpa[1] = b[11];
         t->errors = b[12];
@@ -134,10 +151,19 @@ void wbrd_encode_telemetry(const wbrd_telemetry_t *t, uint8_t out[WBRD_TELEMETRY
     duty_bytes(t->duty, out + 4);
     out[10] = t->pumps & 3u;
     out[11] = (uint8_t)(t->sealed[0] | t->sealed[1] << 1 | t->watchdog << 2 | t->estop << 3 | t->fault << 4
-                        | t->frame_error << 5);
+                        | t->frame_error << 5 | t->saturated << 6);
     out[12] = t->vacuum_kpa[0];
     out[13] = t->vacuum_kpa[1];
     out[14] = t->errors;
     out[15] = t->rejected;
     finish(out, WBRD_TELEMETRY_LEN);
+}
+
+void wbrd_encode_boot(const wbrd_boot_t *b, uint8_t out[WBRD_BOOT_LEN])
+{
+    out[2] = WBRD_TYPE_BOOT;
+    out[3] = b->cause;
+    out[4] = b->vector;
+    out[5] = b->clock;
+    finish(out, WBRD_BOOT_LEN);
 }

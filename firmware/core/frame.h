@@ -12,8 +12,29 @@
 #define WBRD_SYNC1 0x5Au
 #define WBRD_TYPE_COMMAND 0x01u
 #define WBRD_TYPE_TELEMETRY 0x82u
+#define WBRD_TYPE_BOOT 0x83u      /* board -> PC: why it reset, how its clock came up */
 #define WBRD_COMMAND_LEN 14u
 #define WBRD_TELEMETRY_LEN 18u
+#define WBRD_BOOT_LEN 8u
+#ifdef WBRD_TEST_HOOKS
+#define WBRD_TYPE_TEST 0x7Eu      /* test builds only (QEMU): inject a fault; absent from the TM4C image */
+#define WBRD_TEST_LEN 6u
+#endif
+
+/* Reset cause bits (boot frame byte 3), from the chip's reset-cause register (RESC) and the
+ * note the fault and watchdog handlers leave in RAM that survives the reset. */
+#define WBRD_RESET_POWER_ON 0x01u  /* RESC.POR */
+#define WBRD_RESET_EXTERNAL 0x02u  /* RESC.EXT: the RST pin (LaunchPad reset button, debugger) */
+#define WBRD_RESET_BROWN_OUT 0x04u /* RESC.BOR */
+#define WBRD_RESET_WATCHDOG 0x08u  /* RESC.WDT0 / WDT1: the main loop hung */
+#define WBRD_RESET_SOFTWARE 0x10u  /* RESC.SW with no fault note: a requested reset */
+#define WBRD_RESET_FAULT 0x20u     /* RESC.SW after the fault handler: vector = the exception */
+#define WBRD_RESET_OTHER 0x40u     /* RESC.MOSCFAIL, HSSR, HIB */
+#define WBRD_RESET_UNKNOWN 0x80u   /* RESC read 0 */
+/* Clock status (boot frame byte 5); not 0 = a clock fault: on PIOSC, no motor output. */
+#define WBRD_CLOCK_OK 0u
+#define WBRD_CLOCK_NO_CRYSTAL 1u   /* MOSC did not power up within the bounded wait */
+#define WBRD_CLOCK_NO_PLL_LOCK 2u  /* the PLL did not lock within the bounded wait */
 #define WBRD_N_JOINTS 5
 
 #define WBRD_FLAG_ENABLE 0x01u
@@ -37,15 +58,23 @@ typedef struct {
     uint8_t pumps;
     uint8_t vacuum_kpa[2];
     bool sealed[2];
-    bool watchdog, estop, fault, frame_error;
+    bool watchdog, estop, fault, frame_error, saturated;
     uint8_t errors, rejected;
 } wbrd_telemetry_t;
 
 typedef struct {
-    uint8_t type; /* WBRD_TYPE_COMMAND or WBRD_TYPE_TELEMETRY */
+    uint8_t cause;  /* WBRD_RESET_* bits */
+    uint8_t vector; /* exception number of the fault (or watchdog interrupt) before the reset, 0 = none */
+    uint8_t clock;  /* WBRD_CLOCK_* */
+} wbrd_boot_t;
+
+typedef struct {
+    uint8_t type; /* WBRD_TYPE_COMMAND, _TELEMETRY, _BOOT (or _TEST in a test build) */
     union {
         wbrd_command_t cmd;
         wbrd_telemetry_t tel;
+        wbrd_boot_t boot;
+        uint8_t test_op;
     } u;
 } wbrd_frame_t;
 
@@ -61,5 +90,6 @@ bool wbrd_decoder_push(wbrd_decoder_t *d, uint8_t byte, wbrd_frame_t *out);
 
 void wbrd_encode_command(const wbrd_command_t *c, uint8_t out[WBRD_COMMAND_LEN]);
 void wbrd_encode_telemetry(const wbrd_telemetry_t *t, uint8_t out[WBRD_TELEMETRY_LEN]);
+void wbrd_encode_boot(const wbrd_boot_t *b, uint8_t out[WBRD_BOOT_LEN]);
 
 #endif

@@ -13,6 +13,7 @@
 
 #include "board.h"
 #include "crc16.h"
+#include "estop.h"
 #include "frame.h"
 #include "vacuum_model.h"
 
@@ -48,7 +49,7 @@ static void test_golden_vectors(void **state)
     FILE *fp = fopen(golden_path, "r");
     assert_non_null(fp);
     char line[512], hex[128];
-    int counts[4] = {0}, noncanonical = 0, x_crc_errors = 0;
+    int counts[5] = {0}, noncanonical = 0, x_crc_errors = 0;
     while (fgets(line, sizeof line, fp)) {
         uint8_t bytes[64], enc[WBRD_TELEMETRY_LEN];
         int v[20];
@@ -81,9 +82,9 @@ static void test_golden_vectors(void **state)
             noncanonical += memcmp(enc, bytes, WBRD_COMMAND_LEN) != 0;
             counts[1]++;
         } else if (line[0] == 'T') {
-            assert_int_equal(sscanf(line, "T %127s %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d", hex, &v[0],
-                                    &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &v[9], &v[10], &v[11],
-                                    &v[12], &v[13], &v[14], &v[15], &v[16], &v[17]), 19);
+            assert_int_equal(sscanf(line, "T %127s %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d", hex,
+                                    &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &v[9], &v[10],
+                                    &v[11], &v[12], &v[13], &v[14], &v[15], &v[16], &v[17], &v[18]), 20);
             size_t n = unhex(hex, bytes, sizeof bytes);
             assert_int_equal(n, WBRD_TELEMETRY_LEN);
             assert_true(decode_one(bytes, n, &f, &errs));
@@ -103,9 +104,22 @@ static void test_golden_vectors(void **state)
             assert_int_equal(t->frame_error, v[15]);
             assert_int_equal(t->errors, v[16]);
             assert_int_equal(t->rejected, v[17]);
+            assert_int_equal(t->saturated, v[18]);
             wbrd_encode_telemetry(t, enc);
             assert_memory_equal(enc, bytes, WBRD_TELEMETRY_LEN);
             counts[2]++;
+        } else if (line[0] == 'B') {
+            assert_int_equal(sscanf(line, "B %127s %d %d %d", hex, &v[0], &v[1], &v[2]), 4);
+            size_t n = unhex(hex, bytes, sizeof bytes);
+            assert_int_equal(n, WBRD_BOOT_LEN);
+            assert_true(decode_one(bytes, n, &f, &errs));
+            assert_int_equal(f.type, WBRD_TYPE_BOOT);
+            assert_int_equal(f.u.boot.cause, v[0]);
+            assert_int_equal(f.u.boot.vector, v[1]);
+            assert_int_equal(f.u.boot.clock, v[2]);
+            wbrd_encode_boot(&f.u.boot, enc);
+            assert_memory_equal(enc, bytes, WBRD_BOOT_LEN);
+            counts[4]++;
         } else if (line[0] == 'X') {
             assert_int_equal(sscanf(line, "X %127s", hex), 1);
             size_t n = unhex(hex, bytes, sizeof bytes);
@@ -115,13 +129,14 @@ static void test_golden_vectors(void **state)
         }
     }
     fclose(fp);
-    printf("golden: %d CRC, %d command, %d telemetry, %d corrupt vectors\n", counts[0], counts[1], counts[2],
-           counts[3]);
+    printf("golden: %d CRC, %d command, %d telemetry, %d boot, %d corrupt vectors\n", counts[0], counts[1],
+           counts[2], counts[4], counts[3]);
     assert_int_equal(counts[0], 3);
     assert_int_equal(counts[1], 13);
-    assert_int_equal(counts[2], 5);
-    assert_int_equal(counts[3], 4);
-    assert_int_equal(x_crc_errors, 3); /* the 4th has a broken type byte: no frame start, no CRC check */
+    assert_int_equal(counts[2], 6);
+    assert_int_equal(counts[4], 5);
+    assert_int_equal(counts[3], 5);
+    assert_int_equal(x_crc_errors, 4); /* the 4th has a broken type byte: no frame start, no CRC check */
     assert_int_equal(noncanonical, 1); /* seq 17: a direction bit on a zero duty decodes to 0 */
 }
 
@@ -238,10 +253,21 @@ static wbrd_command_t cmd(uint8_t seq, int16_t d0, uint8_t pumps, bool enable)
     return c;
 }
 
+/* The rules' numbers as the tests assert them (config/bridge.yaml's defaults; the tests do
+ * not follow a lab's edits of the YAML). */
+static void spec_config(wbrd_board_config_t *cfg)
+{
+    cfg->watchdog_ms = 250;
+    cfg->safe_pumps = WBRD_PUMPS_HOLD;
+    cfg->seal_on_q8 = 40u * 256u;
+    cfg->seal_off_q8 = 25u * 256u;
+    cfg->duty_cap = 255;
+}
+
 static void armed(uint32_t now)
 {
     wbrd_board_config_t cfg;
-    wbrd_board_default_config(&cfg);
+    spec_config(&cfg);
     wbrd_board_init(&b, &cfg);
     wbrd_board_tick(&b, now, no_vac);
     wbrd_command_t c = cmd(1, 0, 3, false);
@@ -254,7 +280,7 @@ static void test_power_on_needs_rearm(void **state)
 {
     (void)state;
     wbrd_board_config_t cfg;
-    wbrd_board_default_config(&cfg);
+    spec_config(&cfg);
     wbrd_board_init(&b, &cfg);
     assert_true(b.watchdog);
     assert_int_equal(b.pumps, 3);
@@ -418,23 +444,147 @@ static void test_rx_replies_and_frame_error(void **state)
 {
     (void)state;
     armed(0);
-    uint8_t frame[WBRD_COMMAND_LEN], out[WBRD_TELEMETRY_LEN];
+    uint8_t frame[WBRD_COMMAND_LEN], out[WBRD_REPLY_MAX], op;
     wbrd_command_t c = cmd(2, 7, 3, true);
     wbrd_encode_command(&c, frame);
     frame[5] ^= 1;
-    int replies = 0;
+    size_t replies = 0;
     for (unsigned i = 0; i < WBRD_COMMAND_LEN; i++)
-        replies += wbrd_board_rx(&b, frame[i], out);
+        replies += wbrd_board_rx(&b, frame[i], out, &op);
     assert_int_equal(replies, 0);                    /* no reply to a corrupt frame */
     frame[5] ^= 1;
     for (unsigned i = 0; i < WBRD_COMMAND_LEN; i++)
-        replies += wbrd_board_rx(&b, frame[i], out);
-    assert_int_equal(replies, 1);
+        replies += wbrd_board_rx(&b, frame[i], out, &op);
+    assert_int_equal(replies, WBRD_TELEMETRY_LEN);   /* armed: the telemetry reply only */
     assert_int_equal(out[11] & 0x20, 0x20);          /* frame_error */
     assert_int_equal(out[14], 1);                    /* errors */
     assert_int_equal(out[3], 2);
     wbrd_board_telemetry_frame(&b, out);
     assert_int_equal(out[11] & 0x20, 0);
+}
+
+static size_t rx_frame(const uint8_t *frame, size_t n, uint8_t *out)
+{
+    size_t got = 0;
+    uint8_t op;
+    for (size_t i = 0; i < n; i++) {
+        size_t k = wbrd_board_rx(&b, frame[i], out, &op);
+        if (k)
+            got = k;
+    }
+    return got;
+}
+
+static void test_boot_frame_before_the_rearm_reply(void **state)
+{
+    (void)state;
+    wbrd_board_config_t cfg;
+    spec_config(&cfg);
+    wbrd_board_init(&b, &cfg);
+    b.boot = (wbrd_boot_t){.cause = WBRD_RESET_FAULT, .vector = 3, .clock = WBRD_CLOCK_OK};
+    uint8_t frame[WBRD_COMMAND_LEN], out[WBRD_REPLY_MAX];
+    wbrd_command_t c = cmd(5, 9, 3, true);           /* stale: refused, telemetry only */
+    wbrd_encode_command(&c, frame);
+    assert_int_equal(rx_frame(frame, sizeof frame, out), WBRD_TELEMETRY_LEN);
+    c = cmd(6, 0, 3, false);                         /* the re-arm: boot frame, then telemetry */
+    wbrd_encode_command(&c, frame);
+    assert_int_equal(rx_frame(frame, sizeof frame, out), WBRD_BOOT_LEN + WBRD_TELEMETRY_LEN);
+    const uint8_t boot[WBRD_BOOT_LEN] = {0xA5, 0x5A, 0x83, 0x20, 0x03, 0x00, 0x11, 0xB1}; /* golden B line */
+    assert_memory_equal(out, boot, WBRD_BOOT_LEN);
+    assert_int_equal(out[WBRD_BOOT_LEN + 2], WBRD_TYPE_TELEMETRY);
+    assert_int_equal(out[WBRD_BOOT_LEN + 11] & 0x04, 0); /* watchdog no longer tripped */
+    c = cmd(7, 0, 3, false);                         /* armed: telemetry only */
+    wbrd_encode_command(&c, frame);
+    assert_int_equal(rx_frame(frame, sizeof frame, out), WBRD_TELEMETRY_LEN);
+}
+
+static void test_estop_filter_debounce(void **state)
+{
+    (void)state;
+    wbrd_estop_filter_t f;
+    wbrd_estop_filter_init(&f, 5);
+    assert_false(wbrd_estop_filter_step(&f, false)); /* first sample closed: running at once */
+    for (int i = 0; i < 4; i++)
+        assert_false(wbrd_estop_filter_step(&f, true)); /* a 4 ms spike: nothing */
+    assert_false(wbrd_estop_filter_step(&f, false));
+    for (int i = 0; i < 4; i++)
+        assert_false(wbrd_estop_filter_step(&f, true));
+    assert_true(wbrd_estop_filter_step(&f, true));   /* the 5th open sample in a row: stopped */
+    for (int i = 0; i < 4; i++)
+        assert_true(wbrd_estop_filter_step(&f, i % 2 == 1)); /* bounce back: still stopped */
+    for (int i = 0; i < 4; i++)
+        assert_true(wbrd_estop_filter_step(&f, false));
+    assert_false(wbrd_estop_filter_step(&f, false)); /* 5 closed in a row: released */
+    wbrd_estop_filter_init(&f, 5);
+    assert_true(wbrd_estop_filter_step(&f, true));   /* boots with the loop open: stopped at once */
+}
+
+static void test_cut_estop_wire_stops_the_motors(void **state)
+{
+    (void)state;
+    wbrd_estop_filter_t f;
+    wbrd_estop_filter_init(&f, 5);
+    armed(0);
+    b.estop_input = wbrd_estop_filter_step(&f, false);
+    assert_true(send(cmd(2, 120, 1, true)));
+    uint32_t stopped_at = 0;
+    for (uint32_t t = 1; t <= 30; t++) {
+        b.estop_input = wbrd_estop_filter_step(&f, t >= 10); /* the wire is cut at 10 ms */
+        wbrd_board_tick(&b, t, no_vac);
+        if (t % 5 == 0)
+            send(cmd((uint8_t)(2 + t / 5), 120, 1, true));
+        if (b.duty[0] == 0 && !stopped_at)
+            stopped_at = t;
+    }
+    assert_int_equal(stopped_at, 14);                /* 5 open samples: 10..14 ms */
+    assert_true(b.estop);
+    assert_int_equal(b.pumps, 3);
+    uint32_t high[5];
+    uint8_t dir;
+    wbrd_pwm_outputs(&b, 6000, high, &dir);
+    assert_int_equal(high[0], 0);
+    assert_int_equal(dir, 0);
+    wbrd_command_t c = cmd(20, 0, 3, false);
+    c.estop_reset = true;
+    assert_true(send(c));
+    assert_true(b.estop);                            /* still cut: the reset does not clear it */
+    for (uint32_t t = 31; t <= 40; t++) {            /* wire mended: closed again */
+        b.estop_input = wbrd_estop_filter_step(&f, false);
+        wbrd_board_tick(&b, t, no_vac);
+    }
+    assert_true(b.estop);                            /* latched until the PC resets it */
+    c.seq = 21;
+    assert_true(send(c));
+    assert_false(b.estop);
+}
+
+static void test_duty_cap_and_saturated_is_no_fault(void **state)
+{
+    (void)state;
+    wbrd_board_config_t cfg;
+    spec_config(&cfg);
+    cfg.duty_cap = 100;
+    wbrd_board_init(&b, &cfg);
+    assert_true(send(cmd(1, 0, 3, false)));
+    wbrd_command_t c = {.seq = 2, .duty = {255, -255, 99, -100, 101}, .pumps = 3, .enable = true};
+    assert_true(send(c));
+    const int16_t want[5] = {100, -100, 99, -100, 100};
+    for (int j = 0; j < 5; j++)
+        assert_int_equal(b.duty[j], want[j]);
+    b.saturated_input = true;
+    const uint16_t rail[2] = {255u * 256u, 0};
+    wbrd_board_tick(&b, 1, rail);
+    wbrd_telemetry_t t;
+    wbrd_board_telemetry(&b, &t);
+    assert_true(t.saturated);
+    assert_false(t.fault);
+    assert_int_equal(t.duty[0], 100);                /* still driving */
+    b.fault_input = true;                            /* a clock fault is a fault */
+    wbrd_board_tick(&b, 2, rail);
+    wbrd_board_telemetry(&b, &t);
+    assert_true(t.fault);
+    assert_int_equal(t.duty[0], 0);
+    assert_int_equal(t.pumps, 3);
 }
 
 int main(int argc, char **argv)
@@ -451,6 +601,10 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_vacuum_model_and_hysteresis),
         cmocka_unit_test(test_pwm_outputs),
         cmocka_unit_test(test_rx_replies_and_frame_error),
+        cmocka_unit_test(test_boot_frame_before_the_rearm_reply),
+        cmocka_unit_test(test_estop_filter_debounce),
+        cmocka_unit_test(test_cut_estop_wire_stops_the_motors),
+        cmocka_unit_test(test_duty_cap_and_saturated_is_no_fault),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

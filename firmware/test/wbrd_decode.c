@@ -15,17 +15,20 @@ int main(void)
     while ((c = getchar()) != EOF) {
         if (!wbrd_decoder_push(&d, (uint8_t)c, &f))
             continue;
-        if (f.type == WBRD_TYPE_COMMAND) {
+        if (f.type == WBRD_TYPE_BOOT) {
+            printf("B %u %u %u\n", f.u.boot.cause, f.u.boot.vector, f.u.boot.clock);
+        } else if (f.type == WBRD_TYPE_COMMAND) {
             const wbrd_command_t *m = &f.u.cmd;
             printf("C %u %d %d %d %d %d %u %u %d %d %d %x\n", m->seq, m->duty[0], m->duty[1], m->duty[2], m->duty[3],
                    m->duty[4], m->pumps & 1u, m->pumps >> 1, m->enable, m->estop, m->estop_reset,
                    (unsigned)m->reserved);
         } else {
             const wbrd_telemetry_t *t = &f.u.tel;
-            printf("T %u %d %d %d %d %d %u %u %u %u %d %d %d %d %d %d %u %u\n", t->seq, t->duty[0], t->duty[1],
+            printf("T %u %d %d %d %d %d %u %u %u %u %d %d %d %d %d %d %u %u", t->seq, t->duty[0], t->duty[1],
                    t->duty[2], t->duty[3], t->duty[4], t->pumps & 1u, t->pumps >> 1, t->vacuum_kpa[0],
                    t->vacuum_kpa[1], t->sealed[0], t->sealed[1], t->watchdog, t->estop, t->fault, t->frame_error,
                    t->errors, t->rejected);
+            printf(" %d\n", t->saturated);
         }
     }
     printf("E %u\n", (unsigned)d.crc_errors);

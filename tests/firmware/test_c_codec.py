@@ -1,12 +1,21 @@
 """The C decoder (firmware/core/frame.c, via the host tool wbrd_decode) and the Python
-FrameDecoder turn the same mutated streams into the same frames and the same CRC-error count."""
+FrameDecoder turn the same mutated streams (commands, telemetry, boot frames) into the same
+frames and the same CRC-error count."""
 
 import random
 import subprocess
 
 from boards import HOST_DECODE, need
 
-from wbrd_bridge.protocol import Command, FrameDecoder, Telemetry, encode_command, encode_telemetry
+from wbrd_bridge.protocol import (
+    Boot,
+    Command,
+    FrameDecoder,
+    Telemetry,
+    encode_boot,
+    encode_command,
+    encode_telemetry,
+)
 
 
 def _line(f):
@@ -24,6 +33,8 @@ def _line(f):
                 f"{f.reserved:x}",
             ]
         )
+    if isinstance(f, Boot):
+        return f"B {f.cause} {f.vector} {f.clock}"
     return " ".join(
         [
             "T",
@@ -38,6 +49,7 @@ def _line(f):
             b(f.frame_error),
             b(f.errors),
             b(f.rejected),
+            b(f.saturated),
         ]
     )
 
@@ -56,12 +68,18 @@ def test_c_and_python_decoders_agree_on_a_mutated_stream():
             Telemetry(1, (1, -2, 3, -4, 5), (0, 1), (9, 200), (False, True), True, False, True, False, 4, 5)
         )
     )
+    frames.append(
+        encode_telemetry(
+            Telemetry(2, (0,) * 5, (1, 1), (255, 3), (True, False), False, False, False, True, 1, 0, True)
+        )
+    )
+    frames += [encode_boot(Boot(0x20, 3)), encode_boot(Boot(0x88, 34, 2))]
     stream = bytearray()
     for _ in range(20000):
         r = rng.random()
         if r < 0.4:
             stream += bytes(
-                rng.choice(b"\xa5\x5a\x01\x82\x00") if rng.random() < 0.5 else rng.randrange(256)
+                rng.choice(b"\xa5\x5a\x01\x82\x83\x00") if rng.random() < 0.5 else rng.randrange(256)
                 for _ in range(rng.randint(1, 10))
             )
         else:
@@ -76,3 +94,4 @@ def test_c_and_python_decoders_agree_on_a_mutated_stream():
     ).stdout.decode()
     assert c.splitlines() == py
     assert len(py) > 5000 and dec.crc_errors > 5000
+    assert sum(line.startswith("B") for line in py) > 100

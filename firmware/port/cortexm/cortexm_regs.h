@@ -17,10 +17,17 @@
 #define SYST_CSR_CLKSOURCE (1u << 2)
 
 #define NVIC_ISER0 REG32(0xE000E100u)      /* B3.4.4: bit n enables IRQ n */
+#define NVIC_IPR(n) (*(volatile uint8_t *)(0xE000E400u + (n))) /* B3.4.9: IRQ n priority byte, 0 = highest */
+#define SCB_SHPR3 REG32(0xE000ED20u)       /* B3.2.12: bits 31:24 SysTick priority */
+#define SCB_AIRCR REG32(0xE000ED0Cu)       /* B3.2.6: write VECTKEY | SYSRESETREQ to reset the chip */
+#define AIRCR_VECTKEY (0x05FAu << 16)
+#define AIRCR_SYSRESETREQ (1u << 2)
+#define PRIO_LOW 0x40u                     /* SysTick, UART0; WDT0 stays at 0 and preempts them */
 #define CPACR REG32(0xE000ED88u)           /* B3.2.20: CP10, CP11 full access = bits 20-23 */
 #define CPACR_CP10_CP11_FULL (0xFu << 20)
 
 #define IRQ_UART0 5u                       /* UART0 is interrupt 5 on the TM4C1294 and the LM3S6965 */
+#define IRQ_WDT0 18u                       /* the watchdog(s): interrupt 18 on both */
 
 static inline void cpu_wfi(void) { __asm volatile("wfi"); }
 static inline void cpu_irq_disable(void) { __asm volatile("cpsid i" ::: "memory"); }

@@ -25,5 +25,9 @@ SECTIONS
         . = ALIGN(4);
         _ebss = .;
     } > SRAM
+    .noinit (NOLOAD) : {
+        *(.noinit*)          /* survives a reset: the fault handler's note (reset_note.c) */
+        . = ALIGN(4);
+    } > SRAM
     /DISCARD/ : { *(.ARM.attributes) }
 }

@@ -14,6 +14,7 @@ void systick_init(uint32_t core_hz)
 {
     SYST_RVR = core_hz / 1000u - 1u;
     SYST_CVR = 0;
+    SCB_SHPR3 = (SCB_SHPR3 & 0x00FFFFFFu) | PRIO_LOW << 24; /* below WDT0 */
     SYST_CSR = SYST_CSR_ENABLE | SYST_CSR_TICKINT | SYST_CSR_CLKSOURCE;
 }
 

@@ -15,6 +15,7 @@ void uart0_init(uint32_t clk_hz, uint32_t baud)
     UART_ICR = 0x7FFu;
     UART_IM = UART_INT_RX | UART_INT_RT;
     UART_CTL = (1u << 0) | (1u << 8) | (1u << 9);
+    NVIC_IPR(IRQ_UART0) = PRIO_LOW; /* below WDT0 */
     NVIC_ISER0 = 1u << IRQ_UART0;
 }
 

@@ -1,6 +1,7 @@
-/* TM4C1294NCPDT registers this port uses, written from the datasheet (TI SPMS433), not a
- * vendor SDK. Chapter and register names as in the datasheet; offsets from each chapter's
- * register map table. NOT yet checked on silicon. */
+/* TM4C1294NCPDT registers this port uses, written from the datasheet (TI SPMS433) and
+ * checked against TI's TivaWare headers (inc/hw_sysctl.h, hw_watchdog.h, hw_gpio.h,
+ * hw_pwm.h: addresses and field values), not copied from a vendor SDK. Chapter and
+ * register names as in the datasheet. NOT yet checked on silicon. */
 #ifndef WBRD_TM4C1294_REGS_H
 #define WBRD_TM4C1294_REGS_H
 #include "cortexm_regs.h"
@@ -8,12 +9,38 @@
 /* Chapter 5 "System Control", base 0x400FE000 (register map table 5-9). */
 #define SYSCTL_BASE 0x400FE000u
 #define SYSCTL_RIS REG32(SYSCTL_BASE + 0x050u)      /* bit 8 MOSCPUPRIS: MOSC powered up */
+#define SYSCTL_RESC REG32(SYSCTL_BASE + 0x05Cu)     /* reset cause (read in ../cortexm/reset_note.c) */
 #define SYSCTL_MOSCCTL REG32(SYSCTL_BASE + 0x07Cu)  /* bit 2 NOXTAL, bit 3 PWRDN, bit 4 OSCRNG (>10 MHz) */
 #define SYSCTL_RSCLKCFG REG32(SYSCTL_BASE + 0x0B0u) /* 31 MEMTIMU, 30 NEWFREQ, 28 USEPLL, 27:24 PLLSRC, 23:20 OSCSRC, 9:0 PSYSDIV */
-#define SYSCTL_MEMTIM0 REG32(SYSCTL_BASE + 0x0C0u)  /* 25:22 EBCHT, 21 EBCE, 19:16 EWS, 9:6 FBCHT, 5 FBCE, 3:0 FWS */
+#define SYSCTL_MEMTIM0 REG32(SYSCTL_BASE + 0x0C0u)  /* 25:22 EBCHT, 21 EBCE, 19:16 EWS, 9:6 FBCHT, 5 FBCE, 3:0 FWS; 20, 4 must be one */
 #define SYSCTL_PLLFREQ0 REG32(SYSCTL_BASE + 0x160u) /* 23 PLLPWR, 19:10 MFRAC, 9:0 MINT */
 #define SYSCTL_PLLFREQ1 REG32(SYSCTL_BASE + 0x164u) /* 12:8 Q, 4:0 N */
 #define SYSCTL_PLLSTAT REG32(SYSCTL_BASE + 0x168u)  /* bit 0 LOCK */
+#define SYSCTL_RIS_MOSCPUPRIS (1u << 8)
+#define SYSCTL_MOSCCTL_NOXTAL (1u << 2)
+#define SYSCTL_MOSCCTL_PWRDN (1u << 3)
+#define SYSCTL_MOSCCTL_OSCRNG (1u << 4)
+#define SYSCTL_RSCLKCFG_MEMTIMU (1u << 31)
+#define SYSCTL_RSCLKCFG_NEWFREQ (1u << 30)
+#define SYSCTL_RSCLKCFG_USEPLL (1u << 28)
+#define SYSCTL_RSCLKCFG_PLLSRC_M (0xFu << 24)
+#define SYSCTL_RSCLKCFG_PLLSRC_MOSC (3u << 24)
+#define SYSCTL_RSCLKCFG_OSCSRC_M (0xFu << 20)
+#define SYSCTL_RSCLKCFG_OSCSRC_MOSC (3u << 20)
+#define SYSCTL_RSCLKCFG_PSYSDIV_M 0x3FFu
+#define SYSCTL_PLLFREQ0_PLLPWR (1u << 23)
+#define SYSCTL_PLLSTAT_LOCK 1u
+/* MEMTIM0 rows (TI's flash/EEPROM timing table, SysCtlClockFreqSet): MB1 = 0x00100010 in all.
+ *   <= 16 MHz  FBCHT = EBCHT = 0.5 (0), FBCE = EBCE = 1, FWS = EWS = 0       0x00300030
+ *   <= 40 MHz  FBCHT = EBCHT = 1.5 (2), FWS = EWS = 1                         0x00910091
+ *   <= 120 MHz FBCHT = EBCHT = 3.5 (6), FWS = EWS = 5                         0x01950195
+ * (TI's driverlib table ORs FBCHT_1_5 twice in its 40 MHz row, leaving EBCHT 0.5 there:
+ * 0x00110091; this port writes the EEPROM the same 1.5 as the flash, the slower timing.) */
+#define MEMTIM0_16MHZ 0x00300030u
+#define MEMTIM0_40MHZ 0x00910091u
+#define MEMTIM0_120MHZ 0x01950195u
+#define SYSCTL_RCGCWD REG32(SYSCTL_BASE + 0x600u)   /* bit 0 WDT0 */
+#define SYSCTL_PRWD REG32(SYSCTL_BASE + 0xA00u)
 #define SYSCTL_RCGCGPIO REG32(SYSCTL_BASE + 0x608u) /* bit n: port A B C D E F G H J K L M N P Q */
 #define SYSCTL_RCGCUART REG32(SYSCTL_BASE + 0x618u)
 #define SYSCTL_RCGCADC REG32(SYSCTL_BASE + 0x638u)
@@ -26,7 +53,6 @@
 #define GPIO_BIT_E 4u
 #define GPIO_BIT_F 5u
 #define GPIO_BIT_G 6u
-#define GPIO_BIT_J 8u
 #define GPIO_BIT_L 10u
 #define GPIO_BIT_M 11u
 
@@ -39,6 +65,7 @@
 #define GPIO_L 0x40062000u
 #define GPIO_M 0x40063000u
 #define GPIO_DATA(p) REG32((p) + 0x3FCu)  /* GPIODATA with address mask bits 9:2 all set */
+#define GPIO_DATA_BITS(p, m) REG32((p) + ((m) << 2)) /* GPIODATA touching only the pins in mask m */
 #define GPIO_DIR(p) REG32((p) + 0x400u)
 #define GPIO_AFSEL(p) REG32((p) + 0x420u)
 #define GPIO_PUR(p) REG32((p) + 0x510u)

@@ -36,19 +36,55 @@ twin's plant) or, by default, a first-order model: pump on -> rises to
 same constant. Sealed with hysteresis: becomes True at >= ``seal_on_kpa``, False at
 <= ``seal_off_kpa``. With the defaults (60 kPa, 0.1 s, 40/25 kPa) a cup seals
 0.1 * ln(3) = 0.110 s after its pump switches on.
+
+**Duty cap.** The board never drives |duty| above ``duty_cap`` (it clips).
+
+**Boot frame.** ``boot_frame()`` (``protocol.Boot``: reset cause, fault vector, clock) goes
+out once at power-on before the first telemetry (``PtyBoard`` sends it), and ``receive``
+puts it before the telemetry reply to every accepted re-arm frame.
+
+The constants are those of config/bridge.yaml, section ``wbrd_board`` (``board_params()``),
+which the firmware build also compiles in (firmware/tools/gen_config.py).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from .protocol import Command, FrameDecoder, Telemetry, encode_telemetry
+from wbrd_common import config as cfg
+
+from .protocol import (
+    CLOCK_OK,
+    RESET_POWER_ON,
+    Boot,
+    Command,
+    FrameDecoder,
+    Telemetry,
+    encode_boot,
+    encode_telemetry,
+)
 
 N = 5
 SEQ_WINDOW = 127
 PUMPS_HOLD = (1, 1)
+
+
+def board_params(cfg_dir=None) -> Dict[str, Any]:
+    """``Board`` keyword arguments from config/bridge.yaml, section ``wbrd_board`` (the
+    firmware's hardware-only keys, the watchdog stage, debounce and sensor scale, are left out)."""
+    p = cfg.load_param_file(
+        cfg.config_dir() / "bridge.yaml" if cfg_dir is None else cfg_dir / "bridge.yaml", "wbrd_board"
+    )
+    return {
+        "watchdog_s": float(p["watchdog"]),
+        "vacuum_level_kpa": float(p["vacuum_model_kpa"]),
+        "vacuum_tau_s": float(p["vacuum_model_tau"]),
+        "seal_on_kpa": float(p["seal_on_kpa"]),
+        "seal_off_kpa": float(p["seal_off_kpa"]),
+        "duty_cap": int(p["duty_cap"]),
+    }
 
 
 @dataclass
@@ -73,6 +109,8 @@ class Board:
         seal_on_kpa: float = 40.0,
         seal_off_kpa: float = 25.0,
         safe_pumps: Tuple[int, int] = PUMPS_HOLD,
+        duty_cap: int = 255,
+        boot: Boot = Boot(RESET_POWER_ON, 0, CLOCK_OK),
     ):
         if not 0 <= seal_off_kpa < seal_on_kpa <= 255:
             raise ValueError(
@@ -80,6 +118,10 @@ class Board:
             )
         if watchdog_s <= 0 or vacuum_tau_s <= 0:
             raise ValueError("watchdog_s and vacuum_tau_s must be > 0")
+        if not 0 <= duty_cap <= 255:
+            raise ValueError(f"need 0 <= duty_cap <= 255, got {duty_cap}")
+        self.duty_cap = int(duty_cap)
+        self.boot = boot
         self.watchdog_s = watchdog_s
         self.vacuum_level_kpa = vacuum_level_kpa
         self.vacuum_tau_s = vacuum_tau_s
@@ -106,9 +148,14 @@ class Board:
             if not isinstance(frame, Command):
                 continue
             self.tick(now)  # a trip due before this frame happens first
-            self.handle(frame, now)
+            tripped = self.state.watchdog
+            if self.handle(frame, now) and tripped:
+                replies.append(self.boot_frame())  # re-armed: why the board last reset
             replies.append(self.telemetry(now))
         return replies
+
+    def boot_frame(self) -> bytes:
+        return encode_boot(self.boot)
 
     def handle(self, cmd: Command, now: float) -> bool:
         """One CRC-valid command frame -> accepted? (the rules of the module docstring)."""
@@ -173,7 +220,8 @@ class Board:
         else:
             cmd = self._cmd
             assert cmd is not None  # armed implies a command was accepted
-            s.duty = tuple(cmd.duty) if cmd.enable else (0,) * N
+            cap = self.duty_cap
+            s.duty = tuple(max(-cap, min(cap, d)) for d in cmd.duty) if cmd.enable else (0,) * N
             s.pumps = tuple(cmd.pumps)
 
     # ------------------------------------------------------------ outputs

@@ -39,7 +39,7 @@ from wbrd_common.config import RobotConfig
 from wbrd_common.contract import N_JOINTS
 from wbrd_common.motor import DcMotor
 
-from .board import Board
+from .board import Board, board_params
 from .bringup import FRONT, REAR, load_moment
 from .pty_board import PtyBoard
 
@@ -97,13 +97,18 @@ def _dead_zone(text: str) -> list:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="wbrd_board_emulator", description=__doc__.splitlines()[0])
     ap.add_argument("--link", help="create this symlink to the pty slave")
-    ap.add_argument("--watchdog", type=float, default=0.25, help="board watchdog, s")
+    ap.add_argument(
+        "--watchdog", type=float, default=None, help="board watchdog, s (default: config/bridge.yaml)"
+    )
     ap.add_argument("--telemetry-rate", type=float, default=10.0, help="unsolicited telemetry, Hz")
     ap.add_argument("--joint-states", action="store_true", help="joint model: publish joint_states")
     ap.add_argument("--reverse", type=_joint_list, default=[], help="joints wired reversed, e.g. 2,4")
     ap.add_argument("--dead-zone", type=_dead_zone, default=[0.0], help="counts, one or per joint")
     a = ap.parse_args(argv)
-    board = Board(watchdog_s=a.watchdog)
+    params = board_params()
+    if a.watchdog is not None:
+        params["watchdog_s"] = a.watchdog
+    board = Board(**params)
     plant = camera = None
     if a.joint_states:
         robot = cfg.load_robot()

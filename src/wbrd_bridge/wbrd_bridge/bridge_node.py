@@ -55,7 +55,19 @@ from wbrd_common.contract import N_JOINTS
 
 from .link_health import Backoff, HealthConfig, LinkHealth
 from .params import BridgeParams
-from .protocol import FrameDecoder, ProtocolError, Telemetry, check_duty, encode_command, stop_frame
+from .protocol import (
+    CLOCK_OK,
+    RESET_EXTERNAL,
+    RESET_POWER_ON,
+    RESET_SOFTWARE,
+    Boot,
+    FrameDecoder,
+    ProtocolError,
+    Telemetry,
+    check_duty,
+    encode_command,
+    stop_frame,
+)
 
 EXIT_PORT = 1
 
@@ -94,6 +106,7 @@ class Bridge(LifecycleNode):
         self.pumps = (1, 1)
         self.sent_stamps: Dict[int, Any] = {}  # seq -> stamp of the actuation it carried
         self.last_command = self.last_sent = self.last_telemetry = 0.0
+        self.board_boot: Optional[Boot] = None  # the board's last boot frame (reset cause, clock)
         self.next_reopen = 0.0
         self.safe = True
         self.frames_sent = self.refused = self.faults = self.recoveries = 0
@@ -254,6 +267,8 @@ class Bridge(LifecycleNode):
             if isinstance(frame, Telemetry):
                 self.last_telemetry = now
                 self._on_telemetry(frame, now)
+            elif isinstance(frame, Boot):
+                self._on_boot(frame)
         if not self.active or self.port is None:
             return
         if now - self.last_telemetry > self.cfg.telemetry_timeout and self.fault is None:
@@ -265,6 +280,16 @@ class Bridge(LifecycleNode):
             # idle (or faulted, or e-stopped): the safe frame as a keep-alive / re-arm, so the
             # board's watchdog trips only when the bridge or the link is gone
             self._send_safe()
+
+    def _on_boot(self, boot: Boot) -> None:
+        """The board's boot frame (at its power-on and on every re-arm): log why it last
+        reset; a watchdog, fault, brown-out or clock fault is a warning."""
+        benign = RESET_POWER_ON | RESET_EXTERNAL | RESET_SOFTWARE
+        log = self.get_logger()
+        (log.info if boot.cause & ~benign == 0 and boot.clock == CLOCK_OK else log.warning)(
+            f"board {boot.describe()}"
+        )
+        self.board_boot = boot
 
     def _reopen(self, now: float) -> None:
         if self._open():

@@ -7,7 +7,8 @@ One vector per line, space-separated, trivial to read with sscanf; '#' starts a 
     K <ascii data as hex> <crc16 hex>                              CRC-16/CCITT-FALSE check
     C <frame hex> seq d1 d2 d3 d4 d5 rear front enable estop reset reserved(hex)
     T <frame hex> seq d1 d2 d3 d4 d5 rear front kpa_rear kpa_front sealed_rear sealed_front
-                  watchdog estop fault frame_error errors rejected
+                  watchdog estop fault frame_error errors rejected saturated
+    B <frame hex> cause vector clock                                boot frame
     X <frame hex>                                                   CRC corrupt: no frame
 
 tests/test_protocol.py regenerates the file and compares, so it cannot drift from the codec.
@@ -21,10 +22,12 @@ from typing import List
 
 from .protocol import (
     TYPE_COMMAND,
+    Boot,
     Command,
     FrameDecoder,
     Telemetry,
     crc16_ccitt,
+    encode_boot,
     encode_command,
     encode_telemetry,
     make_frame,
@@ -53,6 +56,8 @@ def _line(frame: bytes) -> str:
                 f"{f.reserved:x}",
             ]
         )
+    if isinstance(f, Boot):
+        return " ".join(["B", h, _b(f.cause), _b(f.vector), _b(f.clock)])
     assert isinstance(f, Telemetry)
     return " ".join(
         [
@@ -69,6 +74,7 @@ def _line(frame: bytes) -> str:
             _b(f.frame_error),
             _b(f.errors),
             _b(f.rejected),
+            _b(f.saturated),
         ]
     )
 
@@ -105,13 +111,17 @@ def vectors() -> List[str]:
             1, (255, -255, 1, -1, 0), (0, 1), (24, 40), (False, True), False, False, True, False, 17, 200
         ),
         Telemetry(255, (0,) * 5, (0, 0), (0, 0), (False, False), True, True, True, True, 1, 255),
+        Telemetry(3, (0,) * 5, (1, 1), (255, 12), (True, False), False, False, False, False, 0, 0, True),
     ]
+    boots = [Boot(0x01), Boot(0x20, 3), Boot(0x88, 34), Boot(0x02, 0, 1), Boot(0xFF, 255, 2)]
     out += [_line(f) for f in cmds] + [_line(encode_telemetry(t)) for t in tels]
+    out += [_line(encode_boot(b)) for b in boots]
     for f, i, bit in [
         (cmds[0], 6, 0x40),
         (cmds[4], 13, 0x01),
         (encode_telemetry(tels[0]), 2, 0x02),
         (encode_telemetry(tels[2]), 16, 0x80),
+        (encode_boot(boots[1]), 4, 0x10),
     ]:
         bad = bytearray(f)
         bad[i] ^= bit

@@ -32,13 +32,31 @@ refused, and unsolicited at the board's telemetry rate, 10 Hz)::
     11    status           bit 0 rear sealed, bit 1 front sealed (vacuum over the threshold,
                            with hysteresis), bit 2 watchdog tripped (PWM off, pumps to the safe
                            state; cleared by the re-arm frame), bit 3 e-stop latched, bit 4 other
-                           board fault, bit 5 a corrupt frame was seen since the last telemetry;
-                           bits 6-7 zero
+                           board fault (a clock fault: the board drives no motor), bit 5 a
+                           corrupt frame was seen since the last telemetry, bit 6 a vacuum
+                           sensor saturated (at its rail: reported, not a fault); bit 7 zero
     12    rear vacuum      kPa below ambient, 0..255
     13    front vacuum     kPa below ambient, 0..255
     14    errors           corrupt frames (CRC), mod 256
     15    rejected         CRC-valid command frames refused (reserved bits, sequence, stale), mod 256
     16-17 CRC-16/CCITT-FALSE of bytes 2..15
+
+Boot, board -> PC, 8 bytes: once at power-on before the first telemetry, and before the
+telemetry reply to every accepted re-arm frame (watchdog tripped -> armed, so the bridge
+learns it at activation)::
+
+    0-1   0xA5 0x5A        sync
+    2     0x83             type
+    3     reset cause      bit 0 power-on, 1 external (RST pin), 2 brown-out, 3 watchdog (the
+                           main loop hung), 4 software reset, 5 fault (the fault handler reset
+                           the chip), 6 other (crystal failure, hibernation), 7 unknown (the
+                           reset-cause register read 0)
+    4     vector           exception number the fault or watchdog handler noted before the
+                           reset (3 HardFault, 34 the watchdog interrupt, ...), 0 = none
+    5     clock            0 PLL (or the port's clock) running, 1 crystal did not start,
+                           2 PLL did not lock: a clock fault, the board stays on its internal
+                           16 MHz clock and drives no motor
+    6-7   CRC-16/CCITT-FALSE of bytes 2..5
 
 Algorithm 2 as printed sets d = 1 when sign(u) > 1, which never holds; we send d = 1
 for u > 0 (the intent). Duty 0 sends direction 0.
@@ -59,9 +77,46 @@ from wbrd_common.contract import DUTY_MAX, N_JOINTS  # 8-bit PWM, 5 joints
 SYNC = b"\xa5\x5a"
 TYPE_COMMAND = 0x01
 TYPE_TELEMETRY = 0x82
+TYPE_BOOT = 0x83
 COMMAND_LEN = 14
 TELEMETRY_LEN = 18
-_LEN = {TYPE_COMMAND: COMMAND_LEN, TYPE_TELEMETRY: TELEMETRY_LEN}
+BOOT_LEN = 8
+_LEN = {TYPE_COMMAND: COMMAND_LEN, TYPE_TELEMETRY: TELEMETRY_LEN, TYPE_BOOT: BOOT_LEN}
+
+RESET_POWER_ON = 0x01
+RESET_EXTERNAL = 0x02
+RESET_BROWN_OUT = 0x04
+RESET_WATCHDOG = 0x08
+RESET_SOFTWARE = 0x10
+RESET_FAULT = 0x20
+RESET_OTHER = 0x40
+RESET_UNKNOWN = 0x80
+RESET_NAMES = {
+    RESET_POWER_ON: "power-on",
+    RESET_EXTERNAL: "external reset pin",
+    RESET_BROWN_OUT: "brown-out",
+    RESET_WATCHDOG: "watchdog (main loop hung)",
+    RESET_SOFTWARE: "software reset",
+    RESET_FAULT: "fault",
+    RESET_OTHER: "other (crystal failure, hibernation)",
+    RESET_UNKNOWN: "unknown (reset-cause register read 0)",
+}
+CLOCK_OK = 0
+CLOCK_NO_CRYSTAL = 1
+CLOCK_NO_PLL_LOCK = 2
+CLOCK_NAMES = {
+    CLOCK_OK: "ok",
+    CLOCK_NO_CRYSTAL: "crystal did not start",
+    CLOCK_NO_PLL_LOCK: "PLL did not lock",
+}
+_VECTOR_NAMES = {
+    2: "NMI",
+    3: "HardFault",
+    4: "MemManage",
+    5: "BusFault",
+    6: "UsageFault",
+    34: "watchdog interrupt",
+}
 
 FLAG_ENABLE = 0x01
 FLAG_ESTOP = 0x02
@@ -111,6 +166,26 @@ class Telemetry:
     frame_error: bool  # a corrupt frame was seen since the last telemetry
     errors: int  # corrupt frames, mod 256
     rejected: int  # valid-CRC frames refused (reserved bits, sequence, stale), mod 256
+    saturated: bool = False  # a vacuum sensor at its rail (reported, not a fault)
+
+
+@dataclass(frozen=True)
+class Boot:
+    cause: int  # RESET_* bits
+    vector: int = 0  # exception number noted by the fault / watchdog handler, 0 = none
+    clock: int = CLOCK_OK  # CLOCK_*
+
+    def describe(self) -> str:
+        """One line for a log: the reset cause(s), the exception, the clock."""
+        causes = [name for bit, name in RESET_NAMES.items() if self.cause & bit] or ["none reported"]
+        text = "reset cause: " + ", ".join(causes)
+        if self.vector:
+            name = _VECTOR_NAMES.get(
+                self.vector, f"IRQ {self.vector - 16}" if self.vector >= 16 else "exception"
+            )
+            text += f" (exception {self.vector}: {name})"
+        text += "; clock: " + CLOCK_NAMES.get(self.clock, f"status {self.clock}")
+        return text
 
 
 def check_duty(duty: Sequence[float]) -> List[float]:
@@ -183,6 +258,7 @@ def encode_telemetry(t: Telemetry) -> bytes:
         | (t.estop << 3)
         | (t.fault << 4)
         | (t.frame_error << 5)
+        | (t.saturated << 6)
     )
     kpa = [min(max(int(k), 0), 255) for k in t.vacuum_kpa]
     body = bytes(
@@ -200,7 +276,13 @@ def encode_telemetry(t: Telemetry) -> bytes:
     return make_frame(body)
 
 
-def _decode_body(body: bytes) -> Union[Command, Telemetry]:
+def encode_boot(b: Boot) -> bytes:
+    return make_frame(bytes([TYPE_BOOT, b.cause & 0xFF, b.vector & 0xFF, b.clock & 0xFF]))
+
+
+def _decode_body(body: bytes) -> Union[Command, Telemetry, Boot]:
+    if body[0] == TYPE_BOOT:
+        return Boot(body[1], body[2], body[3])
     if body[0] == TYPE_COMMAND:
         direction, pumps, flags = body[7], body[8], body[9]
         reserved = (
@@ -228,6 +310,7 @@ def _decode_body(body: bytes) -> Union[Command, Telemetry]:
         frame_error=bool(s & 32),
         errors=body[12],
         rejected=body[13],
+        saturated=bool(s & 64),
     )
 
 
@@ -245,7 +328,7 @@ class FrameDecoder:
         self.dropped_bytes = 0
         self._max = max_buffer
 
-    def feed(self, data: bytes) -> List[Union[Command, Telemetry]]:
+    def feed(self, data: bytes) -> List[Union[Command, Telemetry, Boot]]:
         self._buf += data
         out = []
         while True:

@@ -5,8 +5,8 @@ face of the emulator (``wbrd_board_emulator``) and of the twin's board in HIL mo
 ``PtyBoard.poll(timeout)`` is one turn of the board's main loop, as the firmware runs it:
 read what the PC sent, feed it to the board core (replies go straight back), advance the
 core (watchdog, vacuum from ``vacuum_kpa`` if set, else the core's model), send the
-unsolicited telemetry at ``telemetry_rate`` (the first at once: the power-on report, watchdog
-tripped, as the firmware sends it, so a PC sees a board reset). ``start()`` runs the loop in a thread. Every
+unsolicited telemetry at ``telemetry_rate`` (the first at once, after the boot frame: the
+power-on report, watchdog tripped, as the firmware sends it, so a PC sees a board reset). ``start()`` runs the loop in a thread. Every
 accepted frame is appended to ``applied`` (with what the board drives after it and the
 time it was applied), under ``cond`` (a threading.Condition: wait on it for new frames).
 
@@ -119,6 +119,8 @@ class PtyBoard:
                 )
                 self._was_tripped = True
             if now - self._last_tx >= self.telemetry_period:
+                if self._last_tx == -math.inf:
+                    self._write(b.boot_frame())  # power-on: the reset cause first
                 self._write(b.telemetry(now))
                 self._last_tx = now
 
