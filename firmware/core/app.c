@@ -8,6 +8,25 @@
 static wbrd_board_t board; /* static, not on the stack: no heap, bounded stack */
 static wbrd_estop_filter_t estop;
 
+#ifdef WBRD_TEST_HOOKS
+static bool clock_frames; /* WBRD_TEST_CLOCK_ON: each telemetry followed by the board's ms */
+
+static void test_frame(uint8_t op, uint32_t arg)
+{
+    uint8_t f[WBRD_TEST_LEN];
+    wbrd_encode_test(op, arg, f);
+    hal_uart_write(f, sizeof f);
+}
+
+static void sent_telemetry(uint32_t now)
+{
+    if (clock_frames)
+        test_frame(WBRD_TEST_CLOCK, now);
+}
+#else
+static void sent_telemetry(uint32_t now) { (void)now; }
+#endif
+
 static void apply_outputs(void)
 {
     uint32_t high[HAL_N_PWM];
@@ -36,6 +55,11 @@ void wbrd_app_run(void)
     hal_uart_write(tx, WBRD_BOOT_LEN);
     wbrd_board_telemetry_frame(&board, tx);
     hal_uart_write(tx, WBRD_TELEMETRY_LEN);
+#ifdef WBRD_TEST_HOOKS
+    uint32_t hang_ms;
+    if (hal_test_hang_ms(&hang_ms))
+        test_frame(WBRD_TEST_HANG_MS, hang_ms);
+#endif
     for (;;) {
         uint32_t now = hal_millis();
         if (ticked != now)
@@ -55,10 +79,13 @@ void wbrd_app_run(void)
             size_t n = wbrd_board_rx(&board, (uint8_t)c, tx, &op);
             if (n) {
                 hal_uart_write(tx, n);
+                sent_telemetry(now);
                 last_tx = now;
             }
 #ifdef WBRD_TEST_HOOKS
-            if (op)
+            if (op == WBRD_TEST_CLOCK_ON)
+                clock_frames = true;
+            else if (op)
                 hal_test_inject(op);
 #else
             (void)op;
@@ -67,6 +94,7 @@ void wbrd_app_run(void)
         if (now - last_tx >= WBRD_TELEMETRY_PERIOD_MS) {
             wbrd_board_telemetry_frame(&board, tx);
             hal_uart_write(tx, WBRD_TELEMETRY_LEN);
+            sent_telemetry(now);
             last_tx = now;
         }
         apply_outputs();

@@ -131,7 +131,7 @@ size_t wbrd_board_rx(wbrd_board_t *b, uint8_t byte, uint8_t out[WBRD_REPLY_MAX],
         return 0;
 #ifdef WBRD_TEST_HOOKS
     if (f.type == WBRD_TYPE_TEST) {
-        *test_op = f.u.test_op;
+        *test_op = f.u.test.op;
         return 0;
     }
 #endif

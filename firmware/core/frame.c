@@ -66,7 +66,8 @@ static void decode_body(const uint8_t *b, wbrd_frame_t *f)
         f->u.boot.clock = b[3];
 #ifdef WBRD_TEST_HOOKS
     } else if (b[0] == WBRD_TYPE_TEST) {
-        f->u.test_op = b[1];
+        f->u.test.op = b[1];
+        f->u.test.arg = (uint32_t)b[2] << 24 | (uint32_t)b[3] << 16 | (uint32_t)b[4] << 8 | b[5];
 #endif
     } else {
         wbrd_telemetry_t *t = &f->u.tel;
@@ -167,3 +168,14 @@ void wbrd_encode_boot(const wbrd_boot_t *b, uint8_t out[WBRD_BOOT_LEN])
     out[5] = b->clock;
     finish(out, WBRD_BOOT_LEN);
 }
+
+#ifdef WBRD_TEST_HOOKS
+void wbrd_encode_test(uint8_t op, uint32_t arg, uint8_t out[WBRD_TEST_LEN])
+{
+    out[2] = WBRD_TYPE_TEST;
+    out[3] = op;
+    for (int i = 0; i < 4; i++)
+        out[4 + i] = (uint8_t)(arg >> (24 - 8 * i));
+    finish(out, WBRD_TEST_LEN);
+}
+#endif

@@ -17,8 +17,17 @@
 #define WBRD_TELEMETRY_LEN 18u
 #define WBRD_BOOT_LEN 8u
 #ifdef WBRD_TEST_HOOKS
-#define WBRD_TYPE_TEST 0x7Eu      /* test builds only (QEMU): inject a fault; absent from the TM4C image */
-#define WBRD_TEST_LEN 6u
+/* Test builds only (the QEMU image; absent from the TM4C1294 image): sync, 0x7E, op, a 32-bit
+ * big-endian argument, CRC. PC -> board: WBRD_TEST_FAULT, _HANG, _CLOCK_ON (argument 0);
+ * board -> PC: WBRD_TEST_CLOCK (argument: board ms of the telemetry just sent) and
+ * WBRD_TEST_HANG_MS (after a hang reset: ms from the injection to the watchdog interrupt). */
+#define WBRD_TYPE_TEST 0x7Eu
+#define WBRD_TEST_LEN 10u
+#define WBRD_TEST_FAULT 1u
+#define WBRD_TEST_HANG 2u
+#define WBRD_TEST_CLOCK_ON 3u
+#define WBRD_TEST_CLOCK 0x81u
+#define WBRD_TEST_HANG_MS 0x82u
 #endif
 
 /* Reset cause bits (boot frame byte 3), from the chip's reset-cause register (RESC) and the
@@ -74,7 +83,10 @@ typedef struct {
         wbrd_command_t cmd;
         wbrd_telemetry_t tel;
         wbrd_boot_t boot;
-        uint8_t test_op;
+        struct {
+            uint8_t op;
+            uint32_t arg;
+        } test;
     } u;
 } wbrd_frame_t;
 
@@ -91,5 +103,8 @@ bool wbrd_decoder_push(wbrd_decoder_t *d, uint8_t byte, wbrd_frame_t *out);
 void wbrd_encode_command(const wbrd_command_t *c, uint8_t out[WBRD_COMMAND_LEN]);
 void wbrd_encode_telemetry(const wbrd_telemetry_t *t, uint8_t out[WBRD_TELEMETRY_LEN]);
 void wbrd_encode_boot(const wbrd_boot_t *b, uint8_t out[WBRD_BOOT_LEN]);
+#ifdef WBRD_TEST_HOOKS
+void wbrd_encode_test(uint8_t op, uint32_t arg, uint8_t out[WBRD_TEST_LEN]);
+#endif
 
 #endif

@@ -42,8 +42,11 @@ void hal_watchdog_feed(void);
 /* Sleep until the next interrupt. */
 void hal_idle(void);
 #ifdef WBRD_TEST_HOOKS
-/* Test builds only (never the TM4C1294 image): 1 = HardFault, 2 = hang the main loop. */
+/* Test builds only (never the TM4C1294 image): WBRD_TEST_FAULT = a HardFault, WBRD_TEST_HANG
+ * = the main loop hangs (frame.h). After a hang reset, true and the ms from the injection to
+ * the watchdog interrupt (board time). */
 void hal_test_inject(uint8_t op);
+bool hal_test_hang_ms(uint32_t *ms);
 #endif
 
 #endif

@@ -17,6 +17,7 @@ import shutil
 import signal
 import socket
 import subprocess
+import termios
 import threading
 import time
 import tty
@@ -26,11 +27,31 @@ from typing import Dict, List, Optional, Tuple, Union
 import pytest
 
 from graph_util import ROOT, board_emulator, executable, ros_env, wait_for
-from wbrd_bridge.protocol import Command, FrameDecoder, Telemetry, encode_command, stop_frame
+from wbrd_bridge.protocol import (
+    Boot,
+    Command,
+    FrameDecoder,
+    RawFrame,
+    Telemetry,
+    encode_command,
+    make_frame,
+    stop_frame,
+)
 
 FIRMWARE = ROOT / "firmware"
 QEMU_ELF = FIRMWARE / "build" / "lm3s6965" / "wbrd_fw.elf"
 HOST_DECODE = FIRMWARE / "build" / "host" / "wbrd_decode"
+TM4C_ELF = FIRMWARE / "build" / "tm4c1294" / "wbrd_fw.elf"
+
+# The QEMU image's test frame (firmware/core/frame.h, WBRD_TEST_HOOKS; absent from the TM4C1294
+# image): sync, 0x7E, op, 32-bit big-endian argument, CRC.
+TEST_TYPE, TEST_LEN = 0x7E, 10
+TEST_FAULT, TEST_HANG, TEST_CLOCK_ON = 1, 2, 3  # PC -> board
+TEST_CLOCK, TEST_HANG_MS = 0x81, 0x82  # board -> PC: board ms of the telemetry just sent; hang -> watchdog ms
+
+
+def test_frame(op: int, arg: int = 0) -> bytes:
+    return make_frame(bytes([TEST_TYPE, op]) + arg.to_bytes(4, "big"))
 
 
 def need(ok: bool, what: str) -> None:
@@ -45,11 +66,18 @@ def need(ok: bool, what: str) -> None:
 
 
 class Link:
-    """Frames to the board, telemetry back, with the host time of arrival."""
+    """Frames to the board, telemetry back, with the host time of arrival. Boot frames are
+    kept in ``boots`` ((host time, Boot)); the QEMU image's test frames are read too: after
+    ``clock_on()`` every telemetry carries the board's own millisecond count (board time),
+    and a hang report lands in ``hang_ms``."""
 
     def __init__(self, fd: int):
         self.fd = fd
-        self.dec = FrameDecoder()
+        self.dec = FrameDecoder(extra_types={TEST_TYPE: TEST_LEN})
+        self.boots: List[Tuple[float, Boot]] = []
+        self.hang_ms: List[int] = []
+        self.clock = False
+        self._rx: List[list] = []  # [host time, Telemetry, board ms or None]
 
     def send(self, frame: bytes) -> float:
         """Write a frame; the time just before the write (never after the board got it)."""
@@ -57,16 +85,48 @@ class Link:
         os.write(self.fd, frame)
         return t
 
-    def read(self, duration: float) -> List[Tuple[float, Telemetry]]:
-        out, end = [], time.monotonic() + duration
+    def clock_on(self) -> None:
+        """QEMU image only: from now on each telemetry is followed by the board's ms count."""
+        self.send(test_frame(TEST_CLOCK_ON))
+        self.clock = True
+        self.read(0.05)
+
+    def _collect(self, duration: float) -> None:
+        end = time.monotonic() + duration
         while True:
             left = end - time.monotonic()
             r, _, _ = select.select([self.fd], [], [], max(left, 0))
             if r:
                 t = time.monotonic()
-                out += [(t, f) for f in self.dec.feed(os.read(self.fd, 4096)) if isinstance(f, Telemetry)]
+                for f in self.dec.feed(os.read(self.fd, 4096)):
+                    if isinstance(f, Telemetry):
+                        self._rx.append([t, f, None])
+                    elif isinstance(f, Boot):
+                        self.boots.append((t, f))
+                    elif isinstance(f, RawFrame) and len(f.body) == TEST_LEN - 4:
+                        op, arg = f.body[1], int.from_bytes(f.body[2:6], "big")
+                        if op == TEST_CLOCK and self._rx and self._rx[-1][2] is None:
+                            self._rx[-1][2] = arg
+                        elif op == TEST_HANG_MS:
+                            self.hang_ms.append(arg)
             elif left <= 0:
-                return out
+                return
+
+    def read(self, duration: float) -> List[Tuple[float, Telemetry]]:
+        start = len(self._rx)
+        self._collect(duration)
+        return [(e[0], e[1]) for e in self._rx[start:]]
+
+    def read_timed(self, duration: float) -> List[Tuple[float, Telemetry]]:
+        """As ``read``, with board time (s) in place of host time: the board's ms count
+        after ``clock_on()``, else the host's (the Python board's clock is the host's)."""
+        start = len(self._rx)
+        self._collect(duration)
+        if self.clock and len(self._rx) > start and self._rx[-1][2] is None:
+            self._collect(0.01)  # the clock frame of the last telemetry is on its way
+        if not self.clock:
+            return [(e[0], e[1]) for e in self._rx[start:]]
+        return [(e[2] / 1000.0, e[1]) for e in self._rx[start:] if e[2] is not None]
 
     def exchange(self, frame: bytes, window: float = 0.02) -> Telemetry:
         """Send one frame; the board's state after it (the last telemetry in the window:
@@ -78,26 +138,37 @@ class Link:
         return got[-1][1]
 
 
-def watchdog_trip(link: Link, seq: int, probe_s: float = 0.002, limit_s: float = 0.5):
+def watchdog_trip(
+    link: Link, seq: int, probe_s: float = 0.002, limit_s: float = 0.5, board_time: bool = False
+):
     """Re-arm (``stop_frame(seq)``), send one driving command (seq + 1), then probe every
     ``probe_s`` with duplicates of it (refused: they do not feed the watchdog) until the
     telemetry reports the watchdog tripped. (s from sending the command to the arrival of
-    the first tripped telemetry or None, that telemetry, every telemetry before it)."""
+    the first tripped telemetry or None, that telemetry, every telemetry before it).
+    ``board_time``: s of board time (``Link.read_timed``) from the reply that shows the
+    command accepted to the first tripped telemetry."""
     link.exchange(stop_frame(seq & 0xFF))
     drive = encode_command([50, 0, 0, 0, -50], (0, 0), (seq + 1) & 0xFF)
     before: List[Telemetry] = []
-    t0 = link.send(drive)
-    while time.monotonic() - t0 < limit_s:
+    t0: Optional[float] = None
+    sent = link.send(drive)
+    if not board_time:
+        t0 = sent
+    while time.monotonic() - sent < limit_s:
         link.send(drive)
-        for at, t in link.read(probe_s):
+        for at, t in link.read_timed(probe_s) if board_time else link.read(probe_s):
             if t.watchdog:
-                return at - t0, t, before
+                return (None if t0 is None else at - t0), t, before
+            if t0 is None and t.seq == (seq + 1) & 0xFF:
+                t0 = at
             before.append(t)
     return None, None, before
 
 
 class Emulator:
     name = "emulator"
+    power_on_cause = 0x01  # protocol.RESET_POWER_ON
+    board_clock = False  # its clock is the host's
 
     def __init__(self, tmp: Path):
         link = tmp / "tiva"
@@ -108,7 +179,7 @@ class Emulator:
         )
         wait_for(link.exists, 20, what="emulator pty")
         self.fd = os.open(link, os.O_RDWR | os.O_NOCTTY)
-        tty.setraw(self.fd)
+        tty.setraw(self.fd, termios.TCSANOW)  # not TCSAFLUSH: keep the boot frame already queued
         self._button = False
 
     def estop_button(self, pressed: bool) -> None:
@@ -131,6 +202,8 @@ class Qemu:
     high), ``estop_button(False)`` key down (line low), over QMP."""
 
     name = "qemu"
+    power_on_cause = 0x80  # protocol.RESET_UNKNOWN: QEMU's lm3s6965 RESC always reads 0
+    board_clock = True  # the test image reports its ms count (Link.clock_on)
     _instances = itertools.count()
 
     def __init__(self, tmp: Path):

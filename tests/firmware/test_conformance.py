@@ -1,6 +1,11 @@
 """ONE conformance suite for every face of the board: the Python board core
 (wbrd_board_emulator on a pty) and the C firmware in QEMU (lm3s6965evb on a pty). Same
-frames, same expected telemetry, same timings (the rules: wbrd_bridge/board.py)."""
+frames, same expected telemetry, same timings (the rules: wbrd_bridge/board.py).
+
+Timings are measured in board time: QEMU's image reports its own millisecond count after
+each telemetry (``Link.clock_on``, a test-build frame), so its watchdog and seal times are
+held to 10 % of spec whatever the host's load; the Python board's clock is the host's, so
+there host time (pty latency included) bounds them from below only."""
 
 import statistics
 import time
@@ -8,7 +13,8 @@ import time
 import pytest
 from boards import Emulator, Link, Qemu, watchdog_trip
 
-from wbrd_bridge.protocol import encode_command, make_frame, stop_frame
+from wbrd_bridge.board import board_params
+from wbrd_bridge.protocol import Boot, encode_command, make_frame, stop_frame
 
 FIGURES = {}
 
@@ -19,13 +25,29 @@ def board(request, tmp_path):
     link = Link(b.fd)
     link.name = b.name
     link.estop_button = b.estop_button
+    link.power_on_cause = b.power_on_cause
     link.read(0.15)  # the first periodic telemetry: the board runs
+    if b.board_clock:
+        link.clock_on()
     yield link
     b.close()
 
 
 def cmd(seq, duty=(0, 0, 0, 0, 0), pumps=(1, 1), **kw):
     return encode_command(list(duty), pumps, seq, **kw)
+
+
+def test_boot_frame_at_power_on_and_on_each_rearm(board):
+    """The boot frame (reset cause, clock) comes before the power-on telemetry, and again
+    before the reply to each accepted re-arm frame; not to a frame on an armed board."""
+    ((t_boot, boot),) = board.boots
+    assert boot == Boot(board.power_on_cause, 0, 0)
+    assert t_boot <= board._rx[0][0]  # before (or in the same read as) the first telemetry
+    board.exchange(stop_frame(1))
+    assert [b for _, b in board.boots] == [boot, boot]
+    board.exchange(stop_frame(2))  # armed: a plain reply
+    board.exchange(cmd(3, (5, 0, 0, 0, 0)))
+    assert len(board.boots) == 2
 
 
 def test_power_on_rearm_and_commands_applied(board):
@@ -44,10 +66,9 @@ def test_power_on_rearm_and_commands_applied(board):
 
 def test_vacuum_seal_time(board):
     """Pumps off until both cups read 0 kPa, then rear on: sealed (>= 40 kPa of 60, tau
-    0.1 s) 0.1 ln 3 = 0.110 s of board time later, never sooner; the level goes on to
-    >= 55 kPa; the front stays unsealed. Host time only bounds board time from below (the
-    pty's latency, and QEMU's ticks come late on a busy host): so no upper bound here;
-    the printed seal time is the figure."""
+    0.1 s) 0.1 ln 3 = 0.110 s of board time later: within 10 % in QEMU's board time, never
+    sooner on the Python board (host time); the level goes on to >= 55 kPa; the front stays
+    unsealed."""
     seq = 1
     t = board.exchange(cmd(seq, pumps=(0, 0), enable=False))
     end = time.monotonic() + 3.0
@@ -56,31 +77,47 @@ def test_vacuum_seal_time(board):
         t = board.exchange(cmd(seq, pumps=(0, 0)), window=0.01)
     assert t.vacuum_kpa == (0, 0) and t.sealed == (False, False)
     seq += 1
-    t0 = board.send(cmd(seq, pumps=(1, 0)))
+    on_seq = seq
+    sent = board.send(cmd(seq, pumps=(1, 0)))
+    t0 = None if board.clock else sent  # board time: the reply that shows the pump on
     sealed_at, peak = None, 0
-    while peak < 55 and time.monotonic() - t0 < 2.0:
+    while peak < 55 and time.monotonic() - sent < 2.0:
         seq += 1
         board.send(cmd(seq, pumps=(1, 0)))
-        for at, t in board.read(0.004):
+        for at, t in board.read_timed(0.004):
+            if t0 is None and t.seq == on_seq:
+                t0 = at
             assert not t.sealed[1] and t.vacuum_kpa[1] == 0
             peak = max(peak, t.vacuum_kpa[0])
             if t.sealed[0] and sealed_at is None:
+                assert t0 is not None
                 sealed_at = at - t0
                 assert 40 <= t.vacuum_kpa[0] <= 42
     FIGURES[f"seal_s[{board.name}]"] = sealed_at
-    assert sealed_at is not None and sealed_at >= 0.100, sealed_at
+    assert sealed_at is not None, "never sealed"
+    spec = board_params()["vacuum_tau_s"] * 1.0986  # tau ln 3 (60 kPa level, 40 kPa threshold)
+    if board.clock:
+        assert 0.9 * spec <= sealed_at <= 1.1 * spec, sealed_at
+    else:
+        assert sealed_at >= 0.9 * spec, sealed_at
     assert peak >= 55  # 60 (1 - e^-3) = 57 after 0.3 s of board time
 
 
 def test_watchdog_trip_timing(board):
-    """No accepted frame for 0.25 s -> PWM off, pumps holding; never sooner. Probed every
-    ~2 ms with duplicates (refused: they do not feed the watchdog). As for the seal time,
-    host time bounds board time only from below; the figure: benchmarks/firmware_watchdog.py."""
-    tripped_at, t, before = watchdog_trip(board, 1, limit_s=1.0)
+    """No accepted frame for 0.25 s (config/bridge.yaml) -> PWM off, pumps holding: within
+    10 % in QEMU's board time, never sooner on the Python board. Probed every ~2 ms with
+    duplicates (refused: they do not feed the watchdog); host-time figures:
+    benchmarks/firmware_watchdog.py."""
+    spec = board_params()["watchdog_s"]
+    tripped_at, t, before = watchdog_trip(board, 1, limit_s=1.0, board_time=board.clock)
     FIGURES[f"watchdog_s[{board.name}]"] = tripped_at
     assert before and all(b.duty == (50, 0, 0, 0, -50) for b in before)
     assert t is not None and t.duty == (0,) * 5 and t.pumps == (1, 1) and t.seq == 2
-    assert tripped_at is not None and tripped_at >= 0.245, tripped_at
+    assert tripped_at is not None, "no trip"
+    if board.clock:
+        assert 0.9 * spec <= tripped_at <= 1.1 * spec, tripped_at
+    else:
+        assert tripped_at >= spec - 0.005, tripped_at
 
 
 def until_tripped(board, limit_s=2.0):

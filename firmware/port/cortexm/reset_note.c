@@ -1,6 +1,7 @@
 #include "reset_note.h"
 
 #include "cortexm_regs.h"
+#include "systick.h"
 
 /* TM4C1294NCPDT datasheet table 5-9 / TivaWare hw_sysctl.h: RESC at 0x400FE05C, bits
  * EXT 0, POR 1, BOR 2, WDT0 3, SW 4, WDT1 5, HIB 6, HSSR 12, MOSCFAIL 16. The LM3S6965's
@@ -14,16 +15,18 @@
 #define RESC_WDT1 (1u << 5)
 #define RESC_OTHER ((1u << 6) | (1u << 12) | (1u << 16))
 
-__attribute__((section(".noinit"))) static volatile uint32_t note_kind, note_vector;
+__attribute__((section(".noinit"))) static volatile uint32_t note_kind, note_vector, note_ms;
 
 void reset_note_set(uint32_t kind, uint32_t vector)
 {
     note_vector = vector;
+    note_ms = systick_millis();
     note_kind = kind;
 }
 
-void reset_cause_take(wbrd_boot_t *out)
+void reset_cause_take(wbrd_boot_t *out, uint32_t *ms)
 {
+    *ms = note_ms;
     uint32_t resc = SYSCTL_RESC;
     SYSCTL_RESC = SYSCTL_RESC & ~resc;
     uint32_t kind = note_kind, vector = note_vector;

@@ -40,10 +40,24 @@ static volatile uint8_t pumps_out = 0x3u;
 static volatile uint32_t pwm_high[HAL_N_PWM];
 static volatile uint8_t dir_out;
 static wbrd_boot_t boot;
+#ifdef WBRD_TEST_HOOKS
+#define INJECT_MAGIC 0x494E4A54u /* "INJT" */
+__attribute__((section(".noinit"))) static volatile uint32_t inject_magic, inject_ms;
+static bool hang_report;
+static uint32_t hang_ms;
+#endif
 
 void hal_init(void)
 {
-    reset_cause_take(&boot);
+    uint32_t note_ms;
+    reset_cause_take(&boot, &note_ms);
+#ifdef WBRD_TEST_HOOKS
+    hang_report = inject_magic == INJECT_MAGIC && boot.vector == 16u + IRQ_WDT0;
+    hang_ms = note_ms - inject_ms;
+    inject_magic = 0;
+#else
+    (void)note_ms;
+#endif
     boot.clock = WBRD_CLOCK_OK; /* the reset clock (QEMU models no crystal or PLL) */
     wbrd_vacuum_model_init(&vacuum, WBRD_VACUUM_MODEL_KPA, WBRD_VACUUM_MODEL_TAU_MS);
     uart0_init(CORE_HZ, 115200u);
@@ -83,10 +97,19 @@ bool hal_fault_input(void) { return false; }
 #ifdef WBRD_TEST_HOOKS
 void hal_test_inject(uint8_t op)
 {
-    if (op == 1)
+    if (op == WBRD_TEST_FAULT)
         __asm volatile("udf #0"); /* UsageFault, escalated to HardFault (not enabled) */
-    if (op == 2)
+    if (op == WBRD_TEST_HANG) {
+        inject_ms = systick_millis();
+        inject_magic = INJECT_MAGIC;
         for (;;) { /* the main loop hangs with interrupts on: SysTick runs, nobody feeds WDT0 */
         }
+    }
+}
+
+bool hal_test_hang_ms(uint32_t *ms)
+{
+    *ms = hang_ms;
+    return hang_report;
 }
 #endif

@@ -125,7 +125,8 @@ static void adc_init(void)
 
 void hal_init(void)
 {
-    reset_cause_take(&boot);
+    uint32_t note_ms;
+    reset_cause_take(&boot, &note_ms);
     boot.clock = clock_120mhz();
     SYSCTL_RCGCGPIO |= (1u << GPIO_BIT_A) | (1u << GPIO_BIT_E) | (1u << GPIO_BIT_F) | (1u << GPIO_BIT_G)
                        | (1u << GPIO_BIT_L) | (1u << GPIO_BIT_M);

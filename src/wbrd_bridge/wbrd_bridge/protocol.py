@@ -70,7 +70,7 @@ from __future__ import annotations
 import binascii
 import math
 from dataclasses import dataclass
-from typing import List, Sequence, Tuple, Union
+from typing import List, Mapping, Optional, Sequence, Tuple, Union
 
 from wbrd_common.contract import DUTY_MAX, N_JOINTS  # 8-bit PWM, 5 joints
 
@@ -276,6 +276,15 @@ def encode_telemetry(t: Telemetry) -> bytes:
     return make_frame(body)
 
 
+@dataclass(frozen=True)
+class RawFrame:
+    """A CRC-valid frame of a type the caller registered with ``FrameDecoder(extra_types=...)``
+    (e.g. the firmware test build's test frame): its body, type byte first."""
+
+    type: int
+    body: bytes
+
+
 def encode_boot(b: Boot) -> bytes:
     return make_frame(bytes([TYPE_BOOT, b.cause & 0xFF, b.vector & 0xFF, b.clock & 0xFF]))
 
@@ -322,13 +331,14 @@ class FrameDecoder:
     The C firmware's decoder (firmware/core/frame.c) follows exactly this algorithm.
     """
 
-    def __init__(self, max_buffer: int = 4096):
+    def __init__(self, max_buffer: int = 4096, extra_types: Optional[Mapping[int, int]] = None):
+        self._len = {**_LEN, **(extra_types or {})}  # type byte -> frame length
         self._buf = bytearray()
         self.crc_errors = 0
         self.dropped_bytes = 0
         self._max = max_buffer
 
-    def feed(self, data: bytes) -> List[Union[Command, Telemetry, Boot]]:
+    def feed(self, data: bytes) -> List[Union[Command, Telemetry, Boot, RawFrame]]:
         self._buf += data
         out = []
         while True:
@@ -343,7 +353,7 @@ class FrameDecoder:
                 del self._buf[:i]
             if len(self._buf) < 3:
                 break
-            n = _LEN.get(self._buf[2])
+            n = self._len.get(self._buf[2])
             if n is None:  # not a frame start: skip this sync byte
                 self.dropped_bytes += 1
                 del self._buf[:1]
@@ -358,7 +368,7 @@ class FrameDecoder:
                 del self._buf[:1]
                 continue
             del self._buf[:n]
-            out.append(_decode_body(body))
+            out.append(_decode_body(body) if body[0] in _LEN else RawFrame(body[0], body))
         if len(self._buf) > self._max:
             self.dropped_bytes += len(self._buf)
             self._buf.clear()
