@@ -50,7 +50,7 @@ TEST_FAULT, TEST_HANG, TEST_CLOCK_ON = 1, 2, 3  # PC -> board
 TEST_CLOCK, TEST_HANG_MS = 0x81, 0x82  # board -> PC: board ms of the telemetry just sent; hang -> watchdog ms
 
 
-def test_frame(op: int, arg: int = 0) -> bytes:
+def hook_frame(op: int, arg: int = 0) -> bytes:
     return make_frame(bytes([TEST_TYPE, op]) + arg.to_bytes(4, "big"))
 
 
@@ -87,7 +87,7 @@ class Link:
 
     def clock_on(self) -> None:
         """QEMU image only: from now on each telemetry is followed by the board's ms count."""
-        self.send(test_frame(TEST_CLOCK_ON))
+        self.send(hook_frame(TEST_CLOCK_ON))
         self.clock = True
         self.read(0.05)
 
@@ -206,7 +206,7 @@ class Qemu:
     board_clock = True  # the test image reports its ms count (Link.clock_on)
     _instances = itertools.count()
 
-    def __init__(self, tmp: Path):
+    def __init__(self, tmp: Path, icount: Optional[str] = None):
         need(shutil.which("qemu-system-arm") is not None, "qemu-system-arm not installed")
         need(QEMU_ELF.exists(), f"{QEMU_ELF} not built")
         sock = tmp / f"qmp{next(self._instances)}.sock"
@@ -222,6 +222,7 @@ class Qemu:
                 "pty",
                 "-monitor",
                 "none",
+                *(["-icount", icount] if icount else []),
                 "-S",
                 "-qmp",
                 f"unix:{sock},server=on,wait=off",
