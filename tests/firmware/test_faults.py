@@ -11,7 +11,7 @@ import subprocess
 import time
 
 import pytest
-from boards import TEST_FAULT, TEST_HANG, TM4C_ELF, Link, Qemu, need, hook_frame
+from boards import TEST_FAULT, TEST_HANG, TM4C_ELF, Link, Qemu, hook_frame, need
 
 from wbrd_bridge.protocol import RESET_FAULT, RESET_WATCHDOG, Boot, encode_command, stop_frame
 from wbrd_common import config as cfg
