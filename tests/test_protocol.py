@@ -28,7 +28,13 @@ def test_golden_file_is_what_the_codec_writes():
         "firmware/test/golden_frames.txt is stale: python -m wbrd_bridge.golden firmware/test/golden_frames.txt"
     )
     kinds = [line.split()[0] for line in golden.vectors() if not line.startswith("#")]
-    assert (kinds.count("K"), kinds.count("C"), kinds.count("T"), kinds.count("B"), kinds.count("X")) == (3, 13, 6, 5, 5)
+    assert (kinds.count("K"), kinds.count("C"), kinds.count("T"), kinds.count("B"), kinds.count("X")) == (
+        3,
+        13,
+        6,
+        5,
+        5,
+    )
 
 
 def test_command_flags_byte():
