@@ -63,16 +63,19 @@ qemu-test: qemu $(BUILD)/host/wbrd_decode
 
 # ---------------------------------------------------------------- flash (EK-TM4C1294XL over its ICDI)
 # lm4flash (Debian lm4flash) writes the .bin at address 0 over the debug USB; the udev rule
-# scripts/setup_firmware.sh installs lets a non-root user open the ICDI (1cbe:00fd).
-ICDI := 1cbe:00fd
-FLASH_CMD := lm4flash -v $(TM4C)/wbrd_fw.bin
+# udev/61-ek-tm4c1294xl-icdi.rules (installed by scripts/setup_firmware.sh) lets a non-root
+# user open the ICDI (1cbe:00fd). FLASH_DRY_RUN=1 prints the command instead.
+ICDI_VID := 1cbe
+ICDI_PID := 00fd
+FLASH_CMD := lm4flash -v $(abspath $(TM4C))/wbrd_fw.bin
 flash: tm4c1294
 ifeq ($(FLASH_DRY_RUN),1)
 	@echo "$(FLASH_CMD)"
 else
-	@command -v lm4flash >/dev/null || { echo "flash: lm4flash not installed (bash scripts/setup_firmware.sh)" >&2; exit 1; }
-	@if command -v lsusb >/dev/null && ! lsusb -d $(ICDI) >/dev/null; then \
-	  echo "flash: no EK-TM4C1294XL found (no USB device $(ICDI)): plug its DEBUG USB port into this PC" >&2; exit 1; fi
+	@command -v lm4flash >/dev/null || { echo "flash: lm4flash is not installed (bash scripts/setup_firmware.sh)" >&2; exit 1; }
+	@found=; for d in /sys/bus/usb/devices/*; do \
+	  [ "$$(cat $$d/idVendor 2>/dev/null)" = $(ICDI_VID) ] && [ "$$(cat $$d/idProduct 2>/dev/null)" = $(ICDI_PID) ] && found=1; \
+	done; [ -n "$$found" ] || { echo "flash: no EK-TM4C1294XL connected (no USB device $(ICDI_VID):$(ICDI_PID)): plug its DEBUG USB port into this PC" >&2; exit 1; }
 	$(FLASH_CMD)
 endif
 
