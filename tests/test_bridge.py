@@ -171,6 +171,7 @@ def test_bridge_drives_the_board_through_a_pty(domain, ros, tmp_path):
             "the safe frame",
         )
         assert "refused actuation" in bridge.log()
+        assert "board reset cause: power-on; clock: ok" in bridge.log()  # the boot frame at activation
     finally:
         rc = bridge.stop()
         emu.terminate()
