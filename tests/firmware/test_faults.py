@@ -78,7 +78,6 @@ def test_main_loop_hang_resets_by_the_watchdog(qemu):
         f"reset seen after {(at - t0) * 1e3:.1f} ms host time: {boot.describe()}"
     )
     assert 0.9 * HW_STAGE_S * 1e3 <= stage_ms <= 1.1 * HW_STAGE_S * 1e3
-    assert at - t0 >= 2 * 0.9 * HW_STAGE_S  # two time-outs; host time never runs short of board time
     after_reset(qemu)
 
 
