@@ -158,3 +158,20 @@ def test_frame_error_flag_and_counts():
 def test_board_config_is_checked():
     with pytest.raises(ValueError):
         Board(seal_on_kpa=20, seal_off_kpa=25)
+
+
+def test_duty_cap_boot_frame_and_saturated_sensor():
+    """The board clips |duty| to duty_cap; the boot frame precedes the reply to a re-arm
+    only; a saturated sensor is reported, not a fault (firmware/test/test_core.c, the same)."""
+    from wbrd_bridge.protocol import RESET_FAULT, Boot, FrameDecoder, Telemetry, encode_command, stop_frame
+
+    b = Board(duty_cap=100, boot=Boot(RESET_FAULT, 3))
+    first = FrameDecoder().feed(b"".join(b.receive(stop_frame(1), 0.0)))
+    assert first[0] == Boot(RESET_FAULT, 3, 0) and isinstance(first[1], Telemetry) and len(first) == 2
+    (t,) = FrameDecoder().feed(
+        b"".join(b.receive(encode_command([255, -255, 99, -100, 101], (1, 1), 2), 0.01))
+    )
+    assert t.duty == (100, -100, 99, -100, 100)
+    b.saturated_input = True
+    t = b.telemetry_fields(0.02)
+    assert t.saturated and not t.fault and t.duty == (100, -100, 99, -100, 100)

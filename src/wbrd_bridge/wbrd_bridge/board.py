@@ -132,6 +132,7 @@ class Board:
         self.state = BoardState(pumps=self.safe_pumps)
         self.estop_input = False  # a board input (button): latches the e-stop while active
         self.fault_input = False  # any other board fault: PWM off, pumps hold while active
+        self.saturated_input = False  # a vacuum sensor at its rail: reported, not a fault
         self.applied: List[Command] = []  # every accepted frame, in order
         self.outputs: List[Tuple[Tuple[int, ...], Tuple[int, int]]] = []  # (duty, pumps) driven after each
         self._cmd: Optional[Command] = None  # the last accepted frame
@@ -247,6 +248,7 @@ class Board:
             frame_error=errs != self._errors_seen,
             errors=errs & 0xFF,
             rejected=s.rejected & 0xFF,
+            saturated=bool(self.saturated_input),
         )
         self._errors_seen = errs
         return t
