@@ -127,7 +127,8 @@ void hal_init(void)
 {
     uint32_t note_ms;
     reset_cause_take(&boot, &note_ms);
-    boot.clock = clock_120mhz();
+    /* Pumps holding and DIR low first, on the reset clock (PIOSC): the cups hold within
+     * microseconds of a reset, not after the crystal and PLL waits. */
     SYSCTL_RCGCGPIO |= (1u << GPIO_BIT_A) | (1u << GPIO_BIT_E) | (1u << GPIO_BIT_F) | (1u << GPIO_BIT_G)
                        | (1u << GPIO_BIT_L) | (1u << GPIO_BIT_M);
     SYSCTL_RCGCUART |= 1u;
@@ -140,6 +141,7 @@ void hal_init(void)
     gpio_out(GPIO_M, DIR_PINS);
     GPIO_PUR(GPIO_L) |= ESTOP_PIN; /* e-stop loop: NC contact to GND; open or cut reads high */
     GPIO_DEN(GPIO_L) |= ESTOP_PIN;
+    boot.clock = clock_120mhz();
     if (boot.clock == WBRD_CLOCK_OK)
         pwm_init(); /* a clock fault: PWM0 stays unclocked, its pins inputs (pulled down on the board) */
     adc_init();
