@@ -4,17 +4,21 @@
 # root), builds and unit-tests the firmware (make -C firmware all: host tests with the golden
 # vectors and the fuzz, the TM4C1294 image with its size check, the QEMU image), then runs the
 # whole pytest suite, the firmware's conformance suite in QEMU included.
+# Under CI=true (or WBRD_NO_SKIPS=1) a missing toolchain fails the run (scripts/firmware_toolchain.sh)
+# and every pytest skip is a failure (tests/no_skips.py).
 # Extra arguments go to pytest (e.g. -k control, -x).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 bash scripts/setup.sh
-if bash scripts/setup_firmware.sh; then
+rc=0
+bash scripts/firmware_toolchain.sh || rc=$?
+if [[ $rc -eq 0 ]]; then
   echo "[test] firmware: make -C firmware all (host unit tests, TM4C1294 and QEMU images)" >&2
   make -s -C firmware all
   export WBRD_REQUIRE_FIRMWARE=1      # the firmware tests must run, not skip
-else
-  echo "[test] firmware toolchain missing (see above): the firmware tests are skipped" >&2
+elif [[ $rc -ne 1 ]]; then
+  exit "$rc"                          # CI=true without the toolchain: a failure, not a skip
 fi
 unset _ROS_WHEELS_BOOTSTRAP_COMPLETE
 export FASTDDS_BUILTIN_TRANSPORTS=UDPv4 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST

@@ -9,13 +9,14 @@ import typing
 import pytest
 import yaml
 
-from graph_util import CONFIG, executable, node_args, ros_env
+from graph_util import CONFIG, executable, next_domain, node_args, ros_env
 from wbrd_bag.params import FoxgloveParams, PlayerParams, RecorderParams
 from wbrd_bridge.params import BridgeParams, BringupParams
 from wbrd_common import config as cfg
 from wbrd_common import contract
 from wbrd_common import typed_config as tc
 from wbrd_common.robot_params import RobotParams
+from wbrd_control.params import ControllerParams
 from wbrd_sim.sim_schema import SimParams, sim_config
 from wbrd_vision.vision_schema import VisionParams
 
@@ -27,13 +28,8 @@ SCHEMAS = {
     "wbrd_recorder": RecorderParams,
     "wbrd_player": PlayerParams,
     "wbrd_foxglove": FoxgloveParams,
+    "wbrd_controller": ControllerParams,
 }
-try:  # the controller's schema lives with the controller
-    from wbrd_control.params import ControllerParams
-
-    SCHEMAS["wbrd_controller"] = ControllerParams
-except ImportError:  # pragma: no cover - until wbrd_control has its schema
-    pass
 
 
 def _section(file: str, node: str):
@@ -65,7 +61,7 @@ def _check_types(cls, values, where=""):
 
 
 def test_every_node_has_a_schema():
-    assert set(SCHEMAS) | {"wbrd_controller"} == set(contract.NODE_CONFIG)
+    assert set(SCHEMAS) == set(contract.NODE_CONFIG)
 
 
 @pytest.mark.parametrize("node", sorted(SCHEMAS))
@@ -137,7 +133,11 @@ def test_a_bad_value_in_a_params_file_exits_2_naming_key_file_and_range(
     args = node_args(exe, "--params-file", str(bad))
     # --params-file after the config files: the bad file wins, as in the graph script
     r = subprocess.run(
-        [str(executable(pkg, exe)), *args], capture_output=True, text=True, timeout=60, env=ros_env(98)
+        [str(executable(pkg, exe)), *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=ros_env(next_domain()),
     )
     out = r.stdout + r.stderr
     assert r.returncode == 2, out[-2000:]

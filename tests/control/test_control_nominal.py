@@ -14,14 +14,13 @@ import os
 import tempfile
 
 import numpy as np
+import pybullet as pb
 import pytest
 
 from wbrd_common.config import load_robot
 from wbrd_common.urdf import make_urdf
 from wbrd_control.modes import Anchor
 from wbrd_control.nominal import ChainModel
-
-pb = pytest.importorskip("pybullet")
 
 ROBOT = load_robot()
 MASSES = np.asarray(ROBOT.link_masses) * np.array([1.1, 0.9, 1.2, 1.0, 0.8, 1.3])  # not the defaults

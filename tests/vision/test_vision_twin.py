@@ -1,14 +1,14 @@
 """The twin's rendered images against its ground truth over a whole gait: RMS <= 1 deg at
 320x240, in the contract's sign (issue 5, "Must show" 2).
 
-Two renderers: the twin's own ``wbrd_sim.camera.render_pose`` (skipped if that package is
-missing) and pybullet driven directly (tests/vision/twin_render.py: the project's URDF, base
+Two renderers: the twin's own ``wbrd_sim.camera.render_pose`` and pybullet driven directly (tests/vision/twin_render.py: the project's URDF, base
 on the floor, config/sim.yaml's camera), so the test stands on its own."""
 
 import numpy as np
 import pytest
 
 from twin_render import TwinCamera, gait_poses
+from wbrd_sim import camera
 from wbrd_vision.pipeline import MarkerPipeline
 
 
@@ -20,7 +20,6 @@ def cam():
 
 
 def test_twin_package_renderer_gait(cfg):
-    camera = pytest.importorskip("wbrd_sim.camera")
     pipe = MarkerPipeline(cfg)
     errs = []
     for q, _ in gait_poses(24):
