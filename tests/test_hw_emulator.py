@@ -8,19 +8,16 @@ The emulator's joint model lies flat on the floor, which stops every angle at 0,
 follow a gait: the first phase must end in the Ts safety time-out, a safe stop (PWM 0, both
 pumps holding) that the board applies."""
 
-import json
 import re
 import signal
 import subprocess
-import threading
-import time
 from collections import Counter
 
 import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from graph_util import ROOT, executable, ros_env, wait_for
+from graph_util import ROOT, board_emulator, ros_env, wait_for
 from wbrd_bag.bag_reader import read_messages
 from wbrd_common import config as cfg
 from wbrd_interfaces.msg import Actuation, BoardState
@@ -29,32 +26,21 @@ pytestmark = pytest.mark.graph
 SCRIPT = ROOT / "ros2_ws" / "wbrd_graph.sh"
 
 
+def _is_safe(line: dict) -> bool:
+    """An applied frame of the safe stop: enabled, PWM 0, both pumps holding."""
+    return bool(line.get("enable")) and line.get("duty") == [0] * 5 and line.get("pumps") == [1, 1]
+
+
 def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def test_hw_graph_drives_the_emulated_board_until_the_safety_time_out(tmp_path, domain):
     env = ros_env(domain)
-    link = tmp_path / "tiva"
-    emu = subprocess.Popen(
-        [str(executable("wbrd_bridge", "wbrd_board_emulator")), "--link", str(link), "--joint-states"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env=env,
-    )
-    applied = []
-
-    def read() -> None:
-        for line in emu.stdout:  # type: ignore[union-attr]  # (stdout=PIPE)
-            if line.startswith("{"):
-                applied.append(json.loads(line))
-
-    threading.Thread(target=read, daemon=True).start()
+    emu, link, applied = board_emulator(tmp_path, "--joint-states", domain=domain, merge_stderr=True)
     out = open(tmp_path / "graph.out", "w")
     graph = None
     try:
-        wait_for(link.exists, 20, what="emulator pty")
         graph = subprocess.Popen(
             ["bash", str(SCRIPT), "hw", "--port", str(link), "--measurement", "joint_states", "--start"]
             + ["--bag-dir", str(tmp_path / "bags"), "--log-dir", str(tmp_path / "logs")],
@@ -69,7 +55,12 @@ def test_hw_graph_drives_the_emulated_board_until_the_safety_time_out(tmp_path, 
             what="the controller's safe stop",
         )
         assert graph.poll() is None, (tmp_path / "graph.out").read_text()[-3000:]
-        time.sleep(0.5)  # a few answers in safe stop
+        n0 = len(applied)
+        wait_for(  # a few answers in safe stop, applied by the board
+            lambda: sum(_is_safe(a) for a in applied[n0:]) >= 3,
+            30,
+            what="three safe frames applied after the safe stop",
+        )
     finally:
         if graph is not None and graph.poll() is None:
             graph.send_signal(signal.SIGINT)

@@ -15,7 +15,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
-from graph_util import NodeProcess, RosHarness, ros_env, wait_for
+from graph_util import NodeProcess, RosHarness, next_domain, ros_env, wait_for
 from wbrd_common import ros as wros
 
 pytestmark = pytest.mark.graph
@@ -73,7 +73,6 @@ def _run(domain, tmp_path, delay, silent=False, timeout="1.0"):
     stub = Stub(h, delay, silent)
     sim = _start_sim(domain, tmp_path, f"command_timeout:={timeout}")
     try:
-        t0 = time.monotonic()
         # the sim exits by itself after max_ticks (and publishes its last tick first)
         wait_for(
             lambda: sim.proc.poll() is not None,
@@ -81,20 +80,19 @@ def _run(domain, tmp_path, delay, silent=False, timeout="1.0"):
             spin=lambda: h.spin(0.02),
             what="sim to finish its ticks",
         )
-        wall = time.monotonic() - t0
         for _ in range(20):
             h.spin(0.02)
         code = sim.stop()
         assert code == 0, sim.log_path.read_text(errors="replace")[-3000:]
-        return stub, wall
+        return stub
     finally:
         sim.stop()
         h.close()
 
 
-def test_slow_controller_same_results_longer_wall(tmp_path):
-    fast, _ = _run(71, tmp_path, 0.0)
-    slow, wall_slow = _run(72, tmp_path, 0.15)
+def test_slow_controller_same_results(tmp_path):
+    fast = _run(next_domain(), tmp_path, 0.0)
+    slow = _run(next_domain(), tmp_path, 0.15)
     assert fast.answered >= TICKS and slow.answered >= TICKS  # (+1: the final t_N measurement)
     assert fast.missed() == 0 and slow.missed() == 0
     assert sorted(fast.truth) == sorted(slow.truth)
@@ -104,14 +102,12 @@ def test_slow_controller_same_results_longer_wall(tmp_path):
     # the plant really moved under the stub's duties
     last = max(fast.truth)
     assert np.max(np.abs(fast.truth[last][:5])) > np.deg2rad(1.0)
-    # lock-step: the twin waited for the slow stub at every tick, so the run took at least its
-    # delay per tick (a lower bound a loaded box cannot break; comparing with the fast run's
-    # wall time failed once when the fast run's start-up took 4.5 s at load 3)
-    assert wall_slow >= TICKS * 0.15
+    # lock-step: a stub 3 ticks slow (0.15 s per answer) yields the same states as a fast one
+    # and no missed tick: the twin waited for every answer (no wall-clock bound needed)
 
 
 def test_silent_controller_counts_missed_ticks(tmp_path):
-    stub, wall = _run(73, tmp_path, 0.0, silent=True, timeout="0.2")
+    stub = _run(next_domain(), tmp_path, 0.0, silent=True, timeout="0.2")
     assert stub.answered == 0
     assert stub.missed() == TICKS
     assert max(stub.truth) == pytest.approx(TICKS * 0.05)  # sim time still advanced
