@@ -2,23 +2,21 @@
 
 import time
 
-import numpy as np
 import pytest
 import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from rclpy.duration import Duration
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
-from graph_util import NodeProcess, node_args, wait_for
+from graph_util import NodeProcess, node_args, ramp_joint_state, wait_for
 from wbrd_bag.bag_reader import read_messages
 from wbrd_bag.bag_writer import BagWriter, qos_yaml
 from wbrd_bag.schema import message_definition
 from wbrd_common import ros as wros
 
-
-def _js(k):
-    return wros.joint_state(wros.sec_to_stamp(0.05 * k), position=np.full(5, 0.01 * k))
+_js = ramp_joint_state  # measurement k: stamp 0.05 k s, every joint at 0.01 k rad
 
 
 def test_rosbag2_mcap_layout(tmp_path):
@@ -103,7 +101,8 @@ def test_record_then_replay_across_processes(domain, ros, tmp_path):
             end = time.monotonic() + 0.05
             while time.monotonic() < end:
                 ros.spin(0.01)
-        time.sleep(0.5)
+        # every sample acknowledged by the recorder's reader: in its queue (its stop drains it)
+        assert pub.wait_for_all_acked(Duration(seconds=20))
     finally:
         assert rec.stop() == 0, rec.log()
     got = [

@@ -2,7 +2,6 @@
 `wbrd_bag recover` makes the bag whole for independent readers (rosbags, the mcap library),
 bags split by duration/size, and a disk-full or unwritable folder is one clear line."""
 
-import json
 import signal
 import subprocess
 import time
@@ -14,16 +13,14 @@ from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import Stores, get_typestore
 
-from graph_util import NodeProcess, executable, node_args, ros_env, wait_for
+from graph_util import NodeProcess, executable, node_args, ramp_joint_state, ros_env, run_json, wait_for
 from wbrd_bag.bag_reader import read_messages
 from wbrd_bag.bag_writer import BagWriter, qos_yaml
 from wbrd_bag.recover import is_complete, recover
 from wbrd_bag.redrive import _Encoders, _joint_state
 from wbrd_common import ros as wros
 
-
-def _js(k):
-    return wros.joint_state(wros.sec_to_stamp(0.05 * k), position=np.full(5, 0.01 * k))
+_js = ramp_joint_state  # measurement k: stamp 0.05 k s, every joint at 0.01 k rad
 
 
 _ENC = _Encoders()
@@ -68,12 +65,10 @@ def test_sigkill_mid_run_then_recover_loses_under_one_second(domain, ros, tmp_pa
     end = time.monotonic() + 1.0
     while time.monotonic() < end:
         ros.spin(0.05)
-    sent = []  # (k, wall ns at publish)
     k = 0
     t_end = time.monotonic() + 4.0
     while time.monotonic() < t_end:  # 20 Hz, like the graph
         pub.publish(_js(k))
-        sent.append((k, time.time_ns()))
         k += 1
         nxt = time.monotonic() + 0.05
         while time.monotonic() < nxt:
@@ -81,7 +76,7 @@ def test_sigkill_mid_run_then_recover_loses_under_one_second(domain, ros, tmp_pa
     # metadata.yaml is there and current while recording (not only at the end)
     meta = yaml.safe_load((tmp_path / "run" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["relative_file_paths"] == ["run_0.mcap"] and meta["message_count"] > 40
-    kill_ns = time.time_ns()
+    k_kill = k  # messages 0 .. k_kill - 1 were published before the kill
     rec.proc.send_signal(signal.SIGKILL)  # mid-walk: publishing goes on below
     for _ in range(10):
         pub.publish(_js(k))
@@ -94,25 +89,20 @@ def test_sigkill_mid_run_then_recover_loses_under_one_second(domain, ros, tmp_pa
     with pytest.raises(Exception, match="magic"):
         _rosbags_read_all(tmp_path / "run")  # what users hit before: "File end magic is invalid"
 
-    out = subprocess.run(
-        [str(executable("wbrd_bag", "wbrd_bag")), "recover", str(tmp_path / "run")],
-        capture_output=True,
-        text=True,
-        env=ros_env(domain),
-        timeout=60,
+    report, out = run_json(
+        [executable("wbrd_bag", "wbrd_bag"), "recover", tmp_path / "run"], timeout=60, env=ros_env(domain)
     )
-    assert out.returncode == 0, out.stderr
-    report = json.loads(out.stdout.strip().splitlines()[-1])
     assert report["files"][0]["action"].startswith("rewritten")
     assert is_complete(mcap) and (tmp_path / "run" / "run_0.mcap.torn").is_file()
 
     msgs = _rosbags_read_all(tmp_path / "run")
     ks = [round(m.position[0] / 0.01) for topic, _, m in msgs if topic == "/wbrd/joint_states"]
     assert ks == list(range(len(ks)))  # whole and in order from the first message
-    last_sent_ns = dict(sent)[ks[-1]]
-    lost_s = (kill_ns - last_sent_ns) * 1e-9
-    print(f"recovered {len(ks)} of {len(sent)} messages sent before the kill; lost {lost_s:.3f} s")
-    assert lost_s <= 1.0
+    lost = k_kill - len(ks)
+    print(f"recovered {len(ks)} of the {k_kill} messages sent before the kill; lost {lost}")
+    # config/recorder.yaml: a killed recorder loses at most flush_period = 0.5 s, 10 messages
+    # at 20 Hz; bound: 20 (twice the period, a margin for the kill landing mid-flush)
+    assert 0 <= lost <= 20
     # the mcap library reads it whole too (summary, statistics)
     with open(mcap, "rb") as fh:
         r = make_reader(fh)

@@ -29,6 +29,9 @@ from boards import KINDS, FaultBoard, fault_board  # noqa: E402
 
 pytestmark = pytest.mark.graph
 PERIOD = 0.05
+# config/bridge.yaml: telemetry_timeout 0.3 s without telemetry -> link fault, i.e. 6 periods
+# of the 20 Hz stream; the bound: 10 actuations sent after the fault began (was "< 0.5 s")
+FAULT_WITHIN_ACTUATIONS = 10
 
 
 class Rig:
@@ -154,11 +157,13 @@ def test_one_way_corruption_is_a_fault_then_recovers(rig):
     assert [a for a in rig.applied[n:] if "seq" in a][-1]["pumps"] == [1, 1]  # the safe frame
     rig.streaming = True
     rig.wait(lambda: len(rig.moving_since(n)) >= 10, 10, "actuations applied")
-    t0 = time.monotonic()
+    t0, k0 = time.monotonic(), rig.k
     rig.board.corrupt(True)  # every PC -> board frame now corrupt
     t_fault = rig.wait(lambda: rig.error_since(t0), 5, "a link fault")
     print(f"\n[faults] one-way corruption -> link fault in {t_fault - t0:.3f} s: {rig.error_since(t0)[0][2]}")
-    assert t_fault - t0 < 0.5
+    # counted in the stream's own actuations, not wall time: the fault before the 11th
+    # actuation sent into the corruption (telemetry_timeout 0.3 s = 6 periods, + margin)
+    assert rig.k - k0 <= FAULT_WITHIN_ACTUATIONS
     rig.wait(lambda: any(a.get("event") == "watchdog" for a in rig.applied), 2, "the board's watchdog")
     wd = [a for a in rig.applied if a.get("event") == "watchdog"][-1]
     assert wd["duty"] == [0] * 5 and wd["pumps"] == [1, 1]
@@ -178,14 +183,14 @@ def test_board_restart_recovers_without_restarting_a_node(rig):
     pid = rig.bridge.proc.pid
     t0 = time.monotonic()
     rig.board.restart()  # kill -9 and a fresh board on the same link
-    t_new = time.monotonic()
+    t_new, k_new = time.monotonic(), rig.k
     rig.wait(lambda: rig.error_since(t0), 5, "a link fault when the board went away")
     t_ok = rig.wait(lambda: rig.moving_since(0), 10, "actuations on the restarted board")
     print(
         f"\n[faults] board restart: fault in {rig.error_since(t0)[0][0] - t0:.3f} s "
         f"({rig.error_since(t0)[0][2]}); new board drives again {t_ok - t_new:.3f} s after it came up"
     )
-    assert t_ok - t_new < 3.0
+    assert rig.k - k_new <= 60  # driving again within 60 actuations (3 s at 20 Hz) of the new board
     first = [a for a in rig.applied if "seq" in a][0]
     assert first["enable"] is False  # the re-arm frame came first
     assert rig.bridge.proc.pid == pid and rig.bridge.proc.poll() is None
@@ -202,6 +207,7 @@ def test_a_stalled_board_applies_no_stale_frame(rig):
     t0 = time.monotonic()
     rig.board.stall()
     t_fault = rig.wait(lambda: rig.error_since(t0), 5, "a link fault for the stalled board")
+    k_fault = rig.k
     rig.run(1.0 - (time.monotonic() - t0))
     k_cont = rig.k
     n = len(rig.applied)
@@ -212,7 +218,7 @@ def test_a_stalled_board_applies_no_stale_frame(rig):
         f"\n[faults] stall: fault in {t_fault - t0:.3f} s ({rig.error_since(t0)[0][2]}); "
         f"resumed -> driving fresh actuations after {t_ok - t1:.3f} s"
     )
-    assert t_fault - t0 < 0.5
+    assert k_fault - k_stop <= FAULT_WITHIN_ACTUATIONS
     stale = {1 + k % 200 for k in range(k_stop, k_cont)}
     applied_after = [a for a in rig.applied[n:] if a.get("enable")]
     assert not [a for a in applied_after if a["duty"][0] in stale], (
@@ -253,11 +259,7 @@ def test_board_refuses_reserved_bits_and_old_sequence_numbers(board):
 def _call(ros, name):
     from std_srvs.srv import Trigger
 
-    cli = ros.node.create_client(Trigger, f"/wbrd/wbrd_bridge/{name}")
-    wait_for(cli.service_is_ready, 10, ros.spin, f"service {name}")
-    fut = cli.call_async(Trigger.Request())
-    wait_for(fut.done, 10, ros.spin, f"{name} reply")
-    return fut.result()
+    return ros.call_service(Trigger, f"/wbrd/wbrd_bridge/{name}", timeout=10)
 
 
 def test_estop_is_latched_across_a_reconnect_and_reset_only_by_the_service(rig):

@@ -10,7 +10,6 @@ import math
 import shutil
 import signal
 import subprocess
-import threading
 import time
 from pathlib import Path
 from typing import List
@@ -19,7 +18,16 @@ import numpy as np
 import pytest
 import yaml
 
-from graph_util import CONFIG, NodeProcess, executable, node_args, ros_env, wait_for
+from graph_util import (
+    CONFIG,
+    NodeProcess,
+    board_emulator,
+    executable,
+    json_report,
+    node_args,
+    ros_env,
+    wait_for,
+)
 from wbrd_bridge import bringup as bu
 from wbrd_bridge.board_emulator import JointPlant
 from wbrd_bridge.params import BridgeParams
@@ -99,20 +107,8 @@ class Emulator:
     """wbrd_board_emulator with its joint model, as its own process; the JSON lines it prints."""
 
     def __init__(self, tmp_path: Path, domain: int, *args: str):
-        self.link = tmp_path / "tiva"
-        self.proc = subprocess.Popen(
-            [str(executable("wbrd_bridge", "wbrd_board_emulator")), "--link", str(self.link), *args],
-            stdout=subprocess.PIPE,
-            text=True,
-            env=ros_env(domain),
-        )
-        self.lines: List[dict] = []
-        assert self.proc.stdout is not None
-        out = self.proc.stdout
-        threading.Thread(
-            target=lambda: [self.lines.append(json.loads(x)) for x in out if x.startswith("{")], daemon=True
-        ).start()
-        wait_for(self.link.exists, 20, what="emulator pty")
+        self.lines: List[dict]
+        self.proc, self.link, self.lines = board_emulator(tmp_path, *args, domain=domain)
 
     def applied(self) -> List[dict]:
         return [x for x in list(self.lines) if "seq" in x]
@@ -142,7 +138,7 @@ def _bringup(port, domain, config_dir, *args, **kw):
 
 
 def _report(stdout: str) -> dict:
-    return json.loads([x for x in stdout.splitlines() if x.startswith("{")][-1])
+    return json_report(stdout)
 
 
 def _assert_left_safe(emu: Emulator):

@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from graph_util import ROOT, VENV, ros_env
+from graph_util import NO_DDS, ROOT, VENV, ros_env
 
 
 def _console_scripts():
@@ -22,7 +22,7 @@ def _console_scripts():
 @pytest.fixture(scope="module")
 def install(tmp_path_factory):
     base = tmp_path_factory.mktemp("colcon")
-    env = ros_env(0)
+    env = ros_env(NO_DDS)
     env.update(AMENT_PREFIX_PATH=str(VENV), CMAKE_PREFIX_PATH=str(VENV))  # the wheels are the underlay
     r = subprocess.run(
         [
@@ -81,7 +81,7 @@ def test_every_executable_lands_where_ros2_run_looks(install):
 def test_installed_executable_runs_from_the_install(install, tmp_path):
     """Sourced install, outside the source tree: the player starts, reads its parameters
     from the installed config and refuses a missing bag with a clear error (exit 2)."""
-    env = ros_env(0)
+    env = ros_env(NO_DDS)
     env.pop("WBRD_CONFIG_DIR")
     cmd = (
         f"source {VENV}/bin/activate && source {install}/setup.bash && "
@@ -95,7 +95,7 @@ def test_installed_executable_runs_from_the_install(install, tmp_path):
 def test_installed_twin_finds_a_scenario_by_name(install, tmp_path):
     """The scenario lookup works on a colcon install (config/scenarios is installed), and the
     messages come from the sourced install."""
-    env = ros_env(0)
+    env = ros_env(NO_DDS)
     env.pop("WBRD_CONFIG_DIR")
     cmd = (
         f"source {VENV}/bin/activate && source {install}/setup.bash && "

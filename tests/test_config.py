@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from graph_util import next_domain
 from wbrd_common import config as cfg
 
 
@@ -51,7 +52,7 @@ def _node(name, overrides=()):
     from rclpy.parameter import Parameter
 
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=99)
+    rclpy.init(context=ctx, domain_id=next_domain())
     node = rclpy.create_node(
         name, context=ctx, parameter_overrides=[Parameter(k, value=v) for k, v in overrides]
     )
@@ -123,7 +124,7 @@ def test_params_files_reach_nodes_in_the_namespace(tmp_path, extra, p, want):
     args = node_args("wbrd_recorder")[3:]  # drop --ros-args -r __ns
     args = ["x", "--ros-args", *args] + sum((["--params-file", str(f)] for _ in extra), []) + p
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, args=args, domain_id=99)
+    rclpy.init(context=ctx, args=args, domain_id=next_domain())
     try:
         node = rclpy.create_node("wbrd_recorder", namespace="/wbrd", context=ctx)
         node.declare_parameter("flush_period", -1.0)

@@ -157,10 +157,7 @@ def test_loop_plays_again(domain, ros, tmp_path):
 
 
 def _call(ros, client, req, timeout=20):
-    wait_for(lambda: client.service_is_ready(), 30, ros.spin, f"service {client.srv_name}")
-    fut = client.call_async(req)
-    wait_for(fut.done, timeout, ros.spin, f"reply of {client.srv_name}")
-    return fut.result()
+    return ros.call(client, req, timeout)
 
 
 def test_services_pause_resume_step_rate_seek(domain, ros, tmp_path):
@@ -181,9 +178,11 @@ def test_services_pause_resume_step_rate_seek(domain, ros, tmp_path):
     for _ in range(3):
         assert _call(ros, srv["play_next"], Trigger.Request()).success
     wait_for(lambda: len(got) >= 3, 20, ros.spin, "three stepped messages")
-    time.sleep(0.3)
-    ros.spin(0.1)
-    assert got == [0, 1, 2]  # paused: nothing else came
+    # paused: nothing else comes. The condition: one more step's message arrives next, as 3
+    # (the player's samples reach us in order, so one published while paused would come first)
+    assert _call(ros, srv["play_next"], Trigger.Request()).success
+    wait_for(lambda: len(got) >= 4, 20, ros.spin, "the fourth stepped message")
+    assert got == [0, 1, 2, 3]
     assert not _call(ros, srv["set_rate"], SetRate.Request(rate=-1.0)).success
     assert _call(ros, srv["set_rate"], SetRate.Request(rate=20.0)).success
     assert not _call(ros, srv["seek"], Seek.Request(offset=100.0)).success
@@ -191,7 +190,7 @@ def test_services_pause_resume_step_rate_seek(domain, ros, tmp_path):
     assert _call(ros, srv["resume"], Trigger.Request()).success
     _finish(ros, player)
     ros.node.destroy_subscription(sub)
-    assert got == [0, 1, 2] + list(range(20, N))
+    assert got == [0, 1, 2, 3] + list(range(20, N))
 
 
 def test_clock_drives_a_sim_time_node(domain, ros, tmp_path):

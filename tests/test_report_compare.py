@@ -2,11 +2,10 @@
 labelled from each bag's metadata."""
 
 import json
-import subprocess
 
 from PIL import Image
 
-from graph_util import ROOT, executable, ros_env
+from graph_util import ROOT, executable, run_json
 from wbrd_bag.redrive import controller_params, redrive
 
 FIXTURE = ROOT / "bags" / "gait_hadrc_1cycle"
@@ -16,22 +15,17 @@ def test_report_of_three_bags(tmp_path):
     pd = redrive(FIXTURE, tmp_path / "pd", controller_params(FIXTURE, controller="pd"))
     pid = redrive(FIXTURE, tmp_path / "pid", controller_params(FIXTURE, controller="pid"))
     assert pd.ticks == pid.ticks > 150
-    out = subprocess.run(
+    res, out = run_json(
         [
-            str(executable("wbrd_bag", "wbrd_report")),
-            str(FIXTURE),
-            str(tmp_path / "pd"),
-            str(tmp_path / "pid"),
+            executable("wbrd_bag", "wbrd_report"),
+            FIXTURE,
+            tmp_path / "pd",
+            tmp_path / "pid",
             "--out",
-            str(tmp_path / "rep"),
+            tmp_path / "rep",
         ],
-        capture_output=True,
-        text=True,
-        env=ros_env(0),
         timeout=300,
     )
-    assert out.returncode == 0, out.stderr
-    res = json.loads(out.stdout.strip().splitlines()[-1])
     assert json.loads((tmp_path / "rep" / "report.json").read_text()) == res
     names = sorted(p.name for p in (tmp_path / "rep").iterdir())
     assert names == [
@@ -64,14 +58,6 @@ def test_one_bag_writes_run_png_into_the_bag_folder(tmp_path):
 
     bag = tmp_path / "bag"
     shutil.copytree(FIXTURE, bag)
-    out = subprocess.run(
-        [str(executable("wbrd_bag", "wbrd_report")), str(bag)],
-        capture_output=True,
-        text=True,
-        env=ros_env(0),
-        timeout=300,
-    )
-    assert out.returncode == 0, out.stderr
-    res = json.loads(out.stdout.strip().splitlines()[-1])
+    res, out = run_json([executable("wbrd_bag", "wbrd_report"), bag], timeout=300)
     assert (bag / "run.png").is_file() and (bag / "report.html").is_file()
     assert res["ticks"] > 150 and res["plot"] == str(bag / "run.png")

@@ -4,7 +4,6 @@ no duplicated and no lost trial; the best feasible trial is written as a params 
 controller accepts, with the certificate checked first. Real Optuna, real in-process runs
 (pybullet twin, ground-truth measurement to keep the trials short)."""
 
-import json
 import os
 import subprocess
 import sys
@@ -12,7 +11,7 @@ import sys
 import optuna
 import yaml
 
-from graph_util import ROOT
+from graph_util import ROOT, json_report
 from wbrd_control.controller import WbrdController
 from wbrd_control.params import load
 
@@ -74,7 +73,7 @@ def test_two_workers_share_one_study_without_duplicated_or_lost_trials(tmp_path)
     w = _worker(storage, "--trials", "0", "--write-best", str(best))
     out, err = w.communicate(timeout=300)
     assert w.returncode == 0, err[-3000:]
-    summary = json.loads(out.strip().splitlines()[-1])
+    summary = json_report(out)
     assert summary["trials"] == 2 * PER_WORKER
     assert "certificate ACCEPTED" in best.read_text().splitlines()[0]
     section = yaml.safe_load(best.read_text())["/**/wbrd_controller"]["ros__parameters"]

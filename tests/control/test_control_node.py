@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from graph_util import NS, NodeProcess, RosHarness, executable, ros_env, wait_for
+from graph_util import NS, NodeProcess, RosHarness, executable, next_domain, ros_env, wait_for
 
 EXE = ("wbrd_control", "wbrd_controller")
 
@@ -142,7 +142,7 @@ def test_stale_measurement_safe_stop_and_exit_code(tmp_path):
 
 
 def test_refuses_failing_gains_and_names_condition():
-    env = ros_env(63)
+    env = ros_env(next_domain())
     out = subprocess.run(
         [str(executable(*EXE)), *_args("hadrc.wc:=[40.0, 40.0, 40.0, 40.0, 40.0]")],
         env=env,

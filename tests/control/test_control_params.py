@@ -16,7 +16,7 @@ import typing
 
 import pytest
 
-from graph_util import executable, ros_env
+from graph_util import executable, next_domain, ros_env
 from wbrd_common.config import ConfigError, config_dir, load_node_params, load_param_file
 from wbrd_common.typed_config import fields_flat, key_tree
 from wbrd_control import params as params_mod
@@ -122,7 +122,7 @@ def test_node_exits_2_on_a_bad_value(tmp_path, body, key, allowed):
     f = _bad_file(tmp_path, body)
     out = subprocess.run(
         [str(executable("wbrd_control", "wbrd_controller")), "--ros-args", "--params-file", str(f)],
-        env=ros_env(65),
+        env=ros_env(next_domain()),
         capture_output=True,
         text=True,
         timeout=60,

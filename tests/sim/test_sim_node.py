@@ -11,7 +11,7 @@ import pytest
 from sensor_msgs.msg import Image
 from std_srvs.srv import Trigger
 
-from graph_util import NodeProcess, RosHarness, executable, ros_env, wait_for
+from graph_util import NodeProcess, RosHarness, executable, next_domain, ros_env, wait_for
 from wbrd_common import contract
 from wbrd_common import ros as wros
 
@@ -106,11 +106,8 @@ def test_image_mode_topics_services(tmp_path):
         assert c[2] == pytest.approx(9.81 * 0.84, rel=0.1)  # the rear cup carries it all
         # services
         for srv in ("reset", "load_scenario"):
-            cli = n.create_client(Trigger, f"/wbrd/wbrd_sim/{srv}")
-            wait_for(cli.service_is_ready, 10.0, spin=lambda: h.spin(0.02), what=f"{srv} service")
-            fut = cli.call_async(Trigger.Request())
-            wait_for(fut.done, 10.0, spin=lambda: h.spin(0.02), what=f"{srv} answer")
-            assert fut.result().success, fut.result().message
+            r = h.call_service(Trigger, f"/wbrd/wbrd_sim/{srv}", timeout=10.0)
+            assert r.success, r.message
         got["image"].clear()
 
         def restarted():  # images after the reset start again at t = 0 (one sent just before
@@ -128,7 +125,7 @@ def test_image_mode_topics_services(tmp_path):
 
 
 def test_bad_scenario_is_a_clear_error(tmp_path):
-    env = ros_env(75)
+    env = ros_env(next_domain())
     out = subprocess.run(
         [
             str(executable("wbrd_sim", "wbrd_sim")),
