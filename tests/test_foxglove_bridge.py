@@ -22,6 +22,14 @@ def _free_port() -> int:
 
 
 @pytest.mark.graph
+def _listening(port: int) -> bool:
+    try:
+        socket.create_connection(("127.0.0.1", port), timeout=1).close()
+        return True
+    except OSError:
+        return False
+
+
 def test_websocket_client_receives_joint_states(domain, ros, tmp_path):
     from mcap_ros2._dynamic import generate_dynamic
 
@@ -32,15 +40,8 @@ def test_websocket_client_receives_joint_states(domain, ros, tmp_path):
     pub = wros.create_pub(ros.node, "joint_states")
     try:
         wait_for(lambda: pub.get_subscription_count() >= 1, 30, ros.spin, "bridge subscription")
-        deadline = time.monotonic() + 20
-        while True:
-            try:
-                ws = connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=5)
-                break
-            except OSError:
-                if time.monotonic() > deadline:
-                    raise
-                time.sleep(0.2)
+        wait_for(lambda: _listening(port), 20, what=f"the bridge listening on port {port}")
+        ws = connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=5)
         with ws:
             channels = {}
             while "/wbrd/joint_states" not in channels:
