@@ -2,7 +2,6 @@
 graph — camera node, controller, bridge on a serial port, recorder — walks the twin, which
 stands behind a pty as the robot and its board; only serial bytes cross to the plant."""
 
-import json
 import re
 from collections import Counter
 
@@ -11,7 +10,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from graph_util import run_walk
+from graph_util import json_report, run_walk
 from wbrd_bag.bag_reader import read_messages
 from wbrd_interfaces.msg import Actuation, BoardState
 
@@ -29,6 +28,12 @@ def _topics(bag):
     return out
 
 
+# Tracking error of the 3-cycle HIL walk, measured 22 Dec 2026 with
+#   ROS_DOMAIN_ID=182 WBRD_BAGS=DIR bash scripts/walk_twin.sh hil --cycles 3   (its JSON report)
+# 0.01961 rad (the sim graph's 1-cycle walk: 0.01429, tests/test_walk_graph.py); bound 1.5x.
+MEASURED_RMS = 0.01961
+
+
 @pytest.fixture(scope="module")
 def hil_walk(tmp_path_factory):
     out = tmp_path_factory.mktemp("hil")
@@ -42,8 +47,12 @@ def hil_walk(tmp_path_factory):
 def test_walk_twin_hil_walks_three_cycles_through_the_serial_link(hil_walk):
     r, bags, out = hil_walk
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    report = json.loads([line for line in r.stdout.splitlines() if line.startswith("{")][-1])
+    report = json_report(r.stdout)
     assert report["advance_m"] >= 3 * 0.09, report  # >= 9 cm per cycle
+    # tracking error through the serial link (wbrd_report's RMS ||x - x*||, twin ground truth)
+    print(f"hil walk: rms {report['rms_error_rad']:.5f} rad (measured {MEASURED_RMS}, bound x1.5)")
+    assert report["measured_from"] == "sim/joint_states"
+    assert 0.5 * MEASURED_RMS <= report["rms_error_rad"] <= 1.5 * MEASURED_RMS
     assert report["modes"].count("a") == 3 and report["modes"].count("b") == 3
     assert report["modes"][-1] == "idle"
     assert (bags[0] / "run.png").is_file()

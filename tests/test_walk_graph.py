@@ -11,11 +11,17 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
 from graph_util import run_walk
+from wbrd_bag import report
 from wbrd_bag.bag_reader import read_messages
 from wbrd_common.config import load_robot
 from wbrd_interfaces.msg import Actuation, BoardState
 
 CYCLES = 1
+# Tracking error of the walk (wbrd_bag.report: RMS of ||x - x*|| over the run, the twin's
+# ground truth against the reference), measured 22 Dec 2026 with
+#   ROS_DOMAIN_ID=181 bash ros2_ws/wbrd_graph.sh sim --cycles 1 --bag-dir DIR && .venv/lib/wbrd_bag/wbrd_report DIR/<bag>
+# 0.01429 rad (the in-process runner's figure for the same walk: 0.01361, tests/lab); bound 1.5x.
+MEASURED_RMS = 0.01429
 
 
 def _stamp_of(t):
@@ -111,6 +117,16 @@ def test_recorded_walk(walk):
     valid = np.isfinite(err)
     assert valid.mean() > 0.95
     assert np.sqrt(np.mean(err[valid] ** 2)) < np.deg2rad(1.0)
+
+
+def test_the_walk_tracks_its_reference_within_its_measured_figure(walk):
+    _, bags, _ = walk
+    assert bags
+    s = report.summarise(report.load_run(bags[0]))
+    rms = s["rms_error_rad"]
+    print(f"graph walk: rms {rms:.5f} rad (measured {MEASURED_RMS}, bound x1.5)")
+    assert s["measured_from"] == "sim/joint_states"  # against the twin's ground truth
+    assert 0.5 * MEASURED_RMS <= rms <= 1.5 * MEASURED_RMS
 
 
 def test_independent_reader_decodes_our_types(walk):

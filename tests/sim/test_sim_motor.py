@@ -109,3 +109,19 @@ def test_bank_is_the_common_motor_model_plus_friction(motor):
         np.testing.assert_allclose(b.current, dc.current(dc.voltage(duty), w), rtol=0, atol=1e-12)
         t_req = rng.uniform(-2, 2, 5)
         np.testing.assert_array_equal(b.duty_for_torque(t_req, w), dc.saturate(dc.duty_for_torque(t_req, w)))
+
+
+def test_hand_computed_torques_from_robot_yaml(motor):
+    """Independent anchor: numbers worked out by hand from config/robot.yaml's motor (12 V at
+    duty 255, R 2 ohm, kt = ke 0.010, N 250, eta 0.70, 3 A limit, viscous 0.02 N m s/rad):
+    - stall at full duty: 12 V / 2 ohm = 6 A, limited to 3 A: 0.010 * 3 * 250 * 0.70 = 5.25 N m
+    - duty 51 = 2.4 V at stall: 1.2 A -> 0.010 * 1.2 * 250 * 0.70 = 2.1 N m
+    - full duty at 2 rad/s: back-EMF 0.010 * 250 * 2 = 5 V, (12 - 5) / 2 = 3.5 A -> 3 A:
+      5.25 - 0.02 * 2 = 5.21 N m
+    - duty 200 at 2 rad/s: 200/255 * 12 = 9.4118 V, (9.4118 - 5) / 2 = 2.2059 A:
+      0.010 * 2.2059 * 250 * 0.70 - 0.04 = 3.8203 N m
+    - duty -200 at stall: -9.41 V, -4.7 A -> -3 A: -5.25 N m"""
+    assert (motor.supply_voltage, motor.resistance, motor.gear_ratio) == (12.0, 2.0, 250.0)
+    b = MotorBank(motor, ELECTRIC)
+    tau = b.torque(b.voltage([255, 51, 255, 200, -200]), [0.0, 0.0, 2.0, 2.0, 0.0], 1e-3)
+    np.testing.assert_allclose(tau, [5.25, 2.1, 5.21, 3.8203, -5.25], atol=1e-4)

@@ -2,10 +2,11 @@
 white balance, coloured floors, flare, blur, JPEG, noise, distractors, lens distortion,
 partial and full occlusion of one marker, and frames with nothing usable in them.
 
-Every condition: no exception, no valid joint more than 5 deg off, >= 98 % of frames with
+Every condition: no exception, no valid joint more than its measured worst + 0.3 deg off
+(WORST_DEG), >= 98 % of frames with
 all five joints valid (single frames, no history, both walking directions). One interior
 marker hidden, on constant-rate and on accelerating (quintic) motions: never a valid joint
-more than 5 deg off; with the controller's reference as hint (as the camera node gets it) the
+more than its measured worst + 0.5 deg off; with the controller's reference as hint (as the camera node gets it) the
 issue's goal of >= 95 % of frames with all five joints valid or reconstructed within 1 deg
 holds (95.8 % constant-rate, 97.5 % accelerating); without a hint the sign of the hidden joint
 is lost near the straight pose (chain.in_straight_zone) and the share is 54.5 % / 54.9 %.
@@ -22,6 +23,41 @@ from wbrd_vision.pipeline import MarkerPipeline, SearchKind
 
 W, H, S = 640, 480, 700.0
 N = 60  # frames per condition
+
+# Worst valid joint error per condition, deg, measured 22 Dec 2026 (the frames are seeded:
+# the same figures on every run) with
+#   .venv/bin/python -m pytest -q -s tests/vision/test_vision_conditions.py
+# Bound: measured worst + MARGIN_DEG (about a third of a pixel of centroid error at this
+# scale); the old bound, 5 deg for every condition, let a 10x regression pass.
+WORST_DEG = {
+    "blue_floor": 0.34,
+    "blur": 0.35,
+    "cool_wb": 0.29,
+    "dark_clutter": 0.33,
+    "distractors": 0.27,
+    "exposure_random": 0.32,
+    "exposure_x0.35": 0.38,
+    "exposure_x1.6": 0.32,
+    "flare": 0.31,
+    "flare_near_marker": 1.35,
+    "green_floor": 0.29,
+    "green_wb": 0.33,
+    "jpeg_q40": 0.44,
+    "magenta_wb": 0.28,
+    "noise_sigma10": 0.43,
+    "warm_wb_on_warm_floor": 0.36,
+    "white_balance_random_20pc": 0.35,
+    "wood_floor": 0.28,
+    "distortion": 0.25,
+    "partial_rim_fit": 0.56,
+    # one interior marker hidden (profile, hint): reconstructed joints
+    "hidden_linear": 1.53,
+    "hidden_quintic": 2.01,
+    "hidden_linear_hint": 1.64,
+    "hidden_quintic_hint": 1.91,
+}
+MARGIN_DEG = 0.3
+HIDDEN_MARGIN_DEG = 0.5  # reconstructions: a hidden joint is inferred, not measured
 
 
 def _wb(rng):
@@ -92,8 +128,12 @@ def _check(cfg, frames):
 def test_condition(cfg, name):
     n, frac, worst = _check(cfg, _frames(zlib.crc32(name.encode()), N, CONDITIONS[name]))
     print(f"{name}: {frac:.1%} fully valid, worst valid joint {worst:.2f} deg over {n} frames")
-    assert worst <= 5.0, (name, worst)
+    assert worst <= WORST_DEG[name] + MARGIN_DEG, (name, worst)
     assert frac >= 0.98, (name, frac)
+
+
+def test_every_condition_has_its_measured_figure():
+    assert set(CONDITIONS) < set(WORST_DEG)
 
 
 def test_lens_distortion_with_calibration():
@@ -113,7 +153,7 @@ def test_lens_distortion_with_calibration():
     )
     n, frac, worst = _check(cfg, _frames(31, N, lambda r: Effects(), k1=k1))
     print(f"distortion: {frac:.1%} fully valid, worst {worst:.2f} deg")
-    assert worst <= 5.0 and frac >= 0.98
+    assert worst <= WORST_DEG["distortion"] + MARGIN_DEG and frac >= 0.98
     # without the calibration the same frames read worse: the figure shows what calibration buys
     from wbrd_vision.params import load_vision_config as plain
 
@@ -155,7 +195,7 @@ def test_partly_hidden_marker_rim_fit(cfg):
         f"worst {np.nanmax(errs):.2f} deg"
     )
     assert min(cover) < 0.12 and max(cover) > 0.45
-    assert valid >= 98 and np.nanmax(errs) <= 1.0
+    assert valid >= 98 and np.nanmax(errs) <= WORST_DEG["partial_rim_fit"] + MARGIN_DEG
 
 
 def _motion(rng, side, n, profile="linear"):
@@ -248,7 +288,7 @@ def test_one_interior_marker_hidden_is_reconstructed(cfg, profile, seed, hint, s
         f"within 1 deg = {good / n:.3f} ({flagged} flagged reconstructed; {other} frames with "
         f"another marker covered too, not scored), worst valid {worst:.2f} deg"
     )
-    assert worst <= 5.0
+    assert worst <= WORST_DEG[f"hidden_{profile}" + ("_hint" if hint else "")] + HIDDEN_MARGIN_DEG
     assert good >= share * n, (good, n)
     assert flagged >= good
 
