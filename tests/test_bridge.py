@@ -161,16 +161,20 @@ def test_bridge_drives_the_board_through_a_pty(domain, ros, tmp_path):
         bad = wros.actuation_msg(wros.sec_to_stamp(2.05), [0] * 5, (1, 0))
         bad.duty[1] = 300
         cmd.publish(bad)
+        # (the refusal, then a safe frame: under load the command time-out's safe frame can
+        # come first, so waiting for a safe frame alone once raced the refusal's log line)
         wait_for(
-            lambda: any(
-                a.get("enable") is False and a["duty"] == [0] * 5 and a["pumps"] == [1, 1]
-                for a in applied[n:]
+            lambda: (
+                "refused actuation" in bridge.log()
+                and any(
+                    a.get("enable") is False and a["duty"] == [0] * 5 and a["pumps"] == [1, 1]
+                    for a in applied[n:]
+                )
             ),
             10,
             ros.spin,
-            "the safe frame",
+            "the refusal and the safe frame",
         )
-        assert "refused actuation" in bridge.log()
     finally:
         rc = bridge.stop()
         emu.terminate()

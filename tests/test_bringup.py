@@ -20,6 +20,7 @@ import yaml
 
 from graph_util import (
     CONFIG,
+    NO_DDS,
     NodeProcess,
     board_emulator,
     executable,
@@ -133,6 +134,9 @@ def _bringup(port, domain, config_dir, *args, **kw):
         stdin=subprocess.DEVNULL,
         text=True,
         env=ros_env(domain),
+        # Ctrl-C reaches it even when the suite runs in a background job (which ignores SIGINT,
+        # and a child inherits that: bringup then ran on through the SIGINT of the test below)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         **kw,
     )
 
@@ -382,16 +386,16 @@ def test_thresholds_come_from_config_and_flags_are_range_checked(tmp_path):
     (cfg_dir / "bridge.yaml").write_text(text.replace("    jog_duty: 40 ", "    jog_duty: 30 "))
 
     def dry(*args):
-        return _bringup("/dev/null", 0, cfg_dir, "--dry-run", *args).communicate(timeout=60)
+        return _bringup("/dev/null", NO_DDS, cfg_dir, "--dry-run", *args).communicate(timeout=60)
 
     out, _ = dry()
     assert "-30 (then +30 if it did not move)" in out
     out, _ = dry("--jog-duty", "25", "--ramp-max", "60")
     assert "-25 (then +25 if it did not move)" in out and "ramp 0..60" in out
-    p = _bringup("/dev/null", 0, cfg_dir, "--dry-run", "--jog-duty", "300")
+    p = _bringup("/dev/null", NO_DDS, cfg_dir, "--dry-run", "--jog-duty", "300")
     _, err = p.communicate(timeout=60)
     assert p.returncode == 2 and "jog_duty" in err and "[1, 255]" in err, err
     (cfg_dir / "bridge.yaml").write_text(text.replace("    ramp_hold: 4 ", "    ramp_hold: 0 "))
-    p = _bringup("/dev/null", 0, cfg_dir, "--dry-run")
+    p = _bringup("/dev/null", NO_DDS, cfg_dir, "--dry-run")
     _, err = p.communicate(timeout=60)
     assert p.returncode == 2 and "ramp_hold" in err and "bridge.yaml" in err, err

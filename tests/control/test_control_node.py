@@ -9,7 +9,6 @@ node refuses failing gains (exit 2) and names the failed certificate condition.
 from __future__ import annotations
 
 import subprocess
-import time
 
 import numpy as np
 
@@ -77,7 +76,7 @@ def _stamp(msg):
 
 
 def test_one_command_per_measurement_same_stamp(tmp_path):
-    domain = 61
+    domain = next_domain()
     h, got = _harness(domain)
     proc = NodeProcess(
         *EXE, _args("auto_start:=true", "stale_limit:=5.0"), domain, tmp_path, env=ros_env(domain)
@@ -92,15 +91,15 @@ def test_one_command_per_measurement_same_stamp(tmp_path):
             h.pub.publish(_measurement(t, np.zeros(5) + 1e-3 * k))
             wait_for(lambda: len(got["command"]) > before, 5.0, h.spin, f"command {k}")
             assert abs(_stamp(got["command"][-1]) - t) < 1e-6
-        # nothing extra arrives: exactly one actuation per measurement
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            h.spin()
-        assert len(got["command"]) == n
+        # nothing extra arrives: exactly one actuation per measurement. The condition: one more
+        # measurement's answer comes next (an extra actuation would have arrived before it)
+        h.pub.publish(_measurement(100.0 + 0.05 * n, np.zeros(5) + 1e-3 * n))
+        wait_for(lambda: len(got["command"]) > n, 5.0, h.spin, "the marker measurement's command")
+        assert len(got["command"]) == n + 1
         stamps = [_stamp(c) for c in got["command"]]
-        np.testing.assert_allclose(stamps, 100.0 + 0.05 * np.arange(n), atol=1e-6)
+        np.testing.assert_allclose(stamps, 100.0 + 0.05 * np.arange(n + 1), atol=1e-6)
         assert all(not m.enable for m in got["all"] if m not in got["command"])  # pumps-only: PWM off
-        duties = np.array([list(c.duty) for c in got["command"]])
+        duties = np.array([list(c.duty) for c in got["command"][:n]])
         assert duties.shape == (n, 5)
         assert np.all(np.abs(duties) <= 255)
         assert "b" in got["mode"]  # auto_start from the flat pose: contraction first
@@ -112,7 +111,7 @@ def test_one_command_per_measurement_same_stamp(tmp_path):
 
 
 def test_stale_measurement_safe_stop_and_exit_code(tmp_path):
-    domain = 62
+    domain = next_domain()
     h, got = _harness(domain)
     proc = NodeProcess(
         *EXE,
@@ -165,7 +164,7 @@ def test_full_gait_in_lock_step_exits_zero(tmp_path):
     from wbrd_control.simulate import Placement, free_end_contact, world_points
     from wbrd_interfaces.msg import BoardState
 
-    domain = 64
+    domain = next_domain()
     h, got = _harness(domain)
     board_pub = wros.create_pub(h.node, "board/state")
     proc = NodeProcess(
@@ -192,9 +191,8 @@ def test_full_gait_in_lock_step_exits_zero(tmp_path):
             h.spin,
             "controller subscriptions",
         )
-        end = time.monotonic() + 0.5  # drain the start-up pumps/mode messages
-        while time.monotonic() < end:
-            h.spin()
+        # the start-up messages in: the latched mode (pumps-only actuations are not commands)
+        wait_for(lambda: bool(got["mode"]), 10.0, h.spin, "the latched mode")
         mode = Anchor.REAR
         pumps = (1, 1)
         for k in range(400):

@@ -19,7 +19,7 @@ pytestmark = pytest.mark.graph
 
 
 def test_image_mode_topics_services(tmp_path):
-    domain = 74
+    domain = next_domain()
     h = RosHarness(domain, name="wbrd_stub")
     n = h.node
     got = {"image": [], "clock": [], "truth": [], "contact": [], "advance": []}
