@@ -3,6 +3,8 @@ labelled from each bag's metadata."""
 
 import json
 
+import numpy as np
+import pytest
 from PIL import Image
 
 from graph_util import ROOT, executable, run_json
@@ -61,3 +63,26 @@ def test_one_bag_writes_run_png_into_the_bag_folder(tmp_path):
     res, out = run_json([executable("wbrd_bag", "wbrd_report"), bag], timeout=300)
     assert (bag / "run.png").is_file() and (bag / "report.html").is_file()
     assert res["ticks"] > 150 and res["plot"] == str(bag / "run.png")
+
+
+def test_the_reports_tracking_rms_matches_an_independent_reading_of_the_bag():
+    """The figure the walk tests bound (rms_error_rad) recomputed by a peer: rosbags (not our
+    reader) decodes the fixture's reference and the twin's ground truth, paired on equal
+    header stamps, RMS over ticks of the error's 2-norm."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from wbrd_bag import report
+
+    series = {"/wbrd/reference": {}, "/wbrd/sim/joint_states": {}}
+    with AnyReader([FIXTURE], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        conns = [c for c in reader.connections if c.topic in series]
+        for conn, _, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            series[conn.topic][(msg.header.stamp.sec, msg.header.stamp.nanosec)] = np.array(msg.position)
+    ref, truth = series.values()
+    errs = [truth[k] - ref[k] for k in ref if k in truth and np.all(np.isfinite(truth[k]))]
+    peer = float(np.sqrt(np.mean([np.sum(e**2) for e in errs])))
+    ours = report.summarise(report.load_run(FIXTURE))["rms_error_rad"]
+    assert len(errs) > 150
+    assert ours == pytest.approx(peer, rel=1e-9, abs=0)
