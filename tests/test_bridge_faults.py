@@ -91,6 +91,12 @@ class Rig:
         while time.monotonic() < end:
             self.spin()
 
+    def run_ticks(self, n):
+        """Stream ``n`` more actuations (a window counted in the stream's own ticks: on a
+        loaded box a wall-clock window sent fewer and proved less)."""
+        k_end = self.k + n
+        wait_for(lambda: self.k >= k_end, 30 + 2 * n * PERIOD, self.spin, f"{n} actuations sent")
+
     def wait(self, cond, timeout, what):
         wait_for(cond, timeout, self.spin, what + "\n" + self.bridge.log()[-3000:])
         return time.monotonic()
@@ -167,7 +173,7 @@ def test_one_way_corruption_is_a_fault_then_recovers(rig):
     rig.wait(lambda: any(a.get("event") == "watchdog" for a in rig.applied), 2, "the board's watchdog")
     wd = [a for a in rig.applied if a.get("event") == "watchdog"][-1]
     assert wd["duty"] == [0] * 5 and wd["pumps"] == [1, 1]
-    rig.run(1.0)  # still corrupt: stays faulted
+    rig.run_ticks(20)  # still corrupt: stays faulted
     assert not rig.ok_since(t_fault + 0.1)
     t1 = time.monotonic()
     n = len(rig.applied)
@@ -271,13 +277,13 @@ def test_estop_is_latched_across_a_reconnect_and_reset_only_by_the_service(rig):
     rig.estop_pub.publish(Bool(data=True))
     rig.wait(lambda: any(s.estop for s in rig.states[-3:]), 5, "the board's e-stop latch")
     n = len(rig.applied)
-    rig.run(0.5)
+    rig.run_ticks(10)
     assert not rig.moving_since(n)  # nothing but the safe frame
     assert all(a["pumps"] == [1, 1] and a["duty"] == [0] * 5 for a in rig.applied[n:] if "seq" in a)
     assert any("e-stop latched" in d[2] for d in rig.error_since(t0))
     rig.board.restart()  # reconnect: a fresh board, not latched
     rig.wait(lambda: [a for a in rig.applied if "seq" in a], 10, "the bridge on the new board")
-    rig.run(1.0)
+    rig.run_ticks(20)
     assert not rig.moving_since(0)
     assert rig.states[-1].estop  # the bridge latched the new board too
     r = _call(rig.ros, "estop_reset")
@@ -295,9 +301,9 @@ def test_estop_is_latched_across_a_reconnect_and_reset_only_by_the_service(rig):
         "the bridge latching the board's e-stop",
     )
     rig.board.estop_button(False)
-    rig.run(0.5)
+    rig.run_ticks(10)
     n = len(rig.applied)
-    rig.run(0.5)
+    rig.run_ticks(10)
     assert not rig.moving_since(n)
     assert _call(rig.ros, "estop_reset").success
     rig.wait(lambda: rig.moving_since(n), 5, "actuations after the second reset")
