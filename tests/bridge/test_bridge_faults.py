@@ -24,7 +24,7 @@ from graph_util import NodeProcess, node_args, wait_for
 from wbrd_bridge.protocol import FrameDecoder, Telemetry, encode_command, make_frame, stop_frame
 from wbrd_common import ros as wros
 
-sys.path.insert(0, str(Path(__file__).resolve().parent / "firmware"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "firmware"))
 from boards import KINDS, FaultBoard, fault_board  # noqa: E402
 
 pytestmark = pytest.mark.graph

@@ -19,7 +19,7 @@ from wbrd_bridge.protocol import (
     stop_frame,
 )
 
-GOLDEN = Path(__file__).resolve().parents[1] / "firmware" / "test" / "golden_frames.txt"
+GOLDEN = Path(__file__).resolve().parents[2] / "firmware" / "test" / "golden_frames.txt"
 
 
 def test_golden_file_is_what_the_codec_writes():

@@ -30,7 +30,7 @@ def _topics(bag):
 
 # Tracking error of the 3-cycle HIL walk, measured 22 Dec 2026 with
 #   ROS_DOMAIN_ID=182 WBRD_BAGS=DIR bash scripts/walk_twin.sh hil --cycles 3   (its JSON report)
-# 0.01961 rad (the sim graph's 1-cycle walk: 0.01429, tests/test_walk_graph.py); bound 1.5x.
+# 0.01961 rad (the sim graph's 1-cycle walk: 0.01429, tests/graph/test_walk_graph.py); bound 1.5x.
 MEASURED_RMS = 0.01961
 
 

@@ -10,7 +10,7 @@ One vector per line, space-separated, trivial to read with sscanf; '#' starts a 
                   watchdog estop fault frame_error errors rejected
     X <frame hex>                                                   CRC corrupt: no frame
 
-tests/test_protocol.py regenerates the file and compares, so it cannot drift from the codec.
+tests/bridge/test_protocol.py regenerates the file and compares, so it cannot drift from the codec.
 """
 
 from __future__ import annotations

@@ -78,7 +78,7 @@ class ProtocolError(ValueError):
 def crc16_ccitt(data: bytes, crc: int = 0xFFFF) -> int:
     """CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF, no reflection, no final xor (the
     standard library's ``binascii.crc_hqx`` is exactly this CRC, in C; the firmware computes
-    it bit by bit; tests/test_bridge.py checks this one against a bit-by-bit reference)."""
+    it bit by bit; tests/bridge/test_bridge.py checks this one against a bit-by-bit reference)."""
     return binascii.crc_hqx(bytes(data), crc)
 
 
