@@ -2,11 +2,12 @@
 labelled from each bag's metadata."""
 
 import json
-import subprocess
 
+import numpy as np
+import pytest
 from PIL import Image
 
-from graph_util import ROOT, executable, ros_env
+from graph_util import ROOT, executable, run_json
 from wbrd_bag.redrive import controller_params, redrive
 
 FIXTURE = ROOT / "bags" / "gait_hadrc_1cycle"
@@ -16,22 +17,17 @@ def test_report_of_three_bags(tmp_path):
     pd = redrive(FIXTURE, tmp_path / "pd", controller_params(FIXTURE, controller="pd"))
     pid = redrive(FIXTURE, tmp_path / "pid", controller_params(FIXTURE, controller="pid"))
     assert pd.ticks == pid.ticks > 150
-    out = subprocess.run(
+    res, out = run_json(
         [
-            str(executable("wbrd_bag", "wbrd_report")),
-            str(FIXTURE),
-            str(tmp_path / "pd"),
-            str(tmp_path / "pid"),
+            executable("wbrd_bag", "wbrd_report"),
+            FIXTURE,
+            tmp_path / "pd",
+            tmp_path / "pid",
             "--out",
-            str(tmp_path / "rep"),
+            tmp_path / "rep",
         ],
-        capture_output=True,
-        text=True,
-        env=ros_env(0),
         timeout=300,
     )
-    assert out.returncode == 0, out.stderr
-    res = json.loads(out.stdout.strip().splitlines()[-1])
     assert json.loads((tmp_path / "rep" / "report.json").read_text()) == res
     names = sorted(p.name for p in (tmp_path / "rep").iterdir())
     assert names == [
@@ -64,14 +60,29 @@ def test_one_bag_writes_run_png_into_the_bag_folder(tmp_path):
 
     bag = tmp_path / "bag"
     shutil.copytree(FIXTURE, bag)
-    out = subprocess.run(
-        [str(executable("wbrd_bag", "wbrd_report")), str(bag)],
-        capture_output=True,
-        text=True,
-        env=ros_env(0),
-        timeout=300,
-    )
-    assert out.returncode == 0, out.stderr
-    res = json.loads(out.stdout.strip().splitlines()[-1])
+    res, out = run_json([executable("wbrd_bag", "wbrd_report"), bag], timeout=300)
     assert (bag / "run.png").is_file() and (bag / "report.html").is_file()
     assert res["ticks"] > 150 and res["plot"] == str(bag / "run.png")
+
+
+def test_the_reports_tracking_rms_matches_an_independent_reading_of_the_bag():
+    """The figure the walk tests bound (rms_error_rad) recomputed by a peer: rosbags (not our
+    reader) decodes the fixture's reference and the twin's ground truth, paired on equal
+    header stamps, RMS over ticks of the error's 2-norm."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from wbrd_bag import report
+
+    series = {"/wbrd/reference": {}, "/wbrd/sim/joint_states": {}}
+    with AnyReader([FIXTURE], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        conns = [c for c in reader.connections if c.topic in series]
+        for conn, _, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            series[conn.topic][(msg.header.stamp.sec, msg.header.stamp.nanosec)] = np.array(msg.position)
+    ref, truth = series.values()
+    errs = [truth[k] - ref[k] for k in ref if k in truth and np.all(np.isfinite(truth[k]))]
+    peer = float(np.sqrt(np.mean([np.sum(e**2) for e in errs])))
+    ours = report.summarise(report.load_run(FIXTURE))["rms_error_rad"]
+    assert len(errs) > 150
+    assert ours == pytest.approx(peer, rel=1e-9, abs=0)

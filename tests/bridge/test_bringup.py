@@ -10,7 +10,6 @@ import math
 import shutil
 import signal
 import subprocess
-import threading
 import time
 from pathlib import Path
 from typing import List
@@ -19,7 +18,17 @@ import numpy as np
 import pytest
 import yaml
 
-from graph_util import CONFIG, NodeProcess, executable, node_args, ros_env, wait_for
+from graph_util import (
+    CONFIG,
+    NO_DDS,
+    NodeProcess,
+    board_emulator,
+    executable,
+    json_report,
+    node_args,
+    ros_env,
+    wait_for,
+)
 from wbrd_bridge import bringup as bu
 from wbrd_bridge.board_emulator import JointPlant
 from wbrd_bridge.params import BridgeParams
@@ -99,20 +108,8 @@ class Emulator:
     """wbrd_board_emulator with its joint model, as its own process; the JSON lines it prints."""
 
     def __init__(self, tmp_path: Path, domain: int, *args: str):
-        self.link = tmp_path / "tiva"
-        self.proc = subprocess.Popen(
-            [str(executable("wbrd_bridge", "wbrd_board_emulator")), "--link", str(self.link), *args],
-            stdout=subprocess.PIPE,
-            text=True,
-            env=ros_env(domain),
-        )
-        self.lines: List[dict] = []
-        assert self.proc.stdout is not None
-        out = self.proc.stdout
-        threading.Thread(
-            target=lambda: [self.lines.append(json.loads(x)) for x in out if x.startswith("{")], daemon=True
-        ).start()
-        wait_for(self.link.exists, 20, what="emulator pty")
+        self.lines: List[dict]
+        self.proc, self.link, self.lines = board_emulator(tmp_path, *args, domain=domain)
 
     def applied(self) -> List[dict]:
         return [x for x in list(self.lines) if "seq" in x]
@@ -137,12 +134,15 @@ def _bringup(port, domain, config_dir, *args, **kw):
         stdin=subprocess.DEVNULL,
         text=True,
         env=ros_env(domain),
+        # Ctrl-C reaches it even when the suite runs in a background job (which ignores SIGINT,
+        # and a child inherits that: bringup then ran on through the SIGINT of the test below)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         **kw,
     )
 
 
 def _report(stdout: str) -> dict:
-    return json.loads([x for x in stdout.splitlines() if x.startswith("{")][-1])
+    return json_report(stdout)
 
 
 def _assert_left_safe(emu: Emulator):
@@ -386,16 +386,16 @@ def test_thresholds_come_from_config_and_flags_are_range_checked(tmp_path):
     (cfg_dir / "bridge.yaml").write_text(text.replace("    jog_duty: 40 ", "    jog_duty: 30 "))
 
     def dry(*args):
-        return _bringup("/dev/null", 0, cfg_dir, "--dry-run", *args).communicate(timeout=60)
+        return _bringup("/dev/null", NO_DDS, cfg_dir, "--dry-run", *args).communicate(timeout=60)
 
     out, _ = dry()
     assert "-30 (then +30 if it did not move)" in out
     out, _ = dry("--jog-duty", "25", "--ramp-max", "60")
     assert "-25 (then +25 if it did not move)" in out and "ramp 0..60" in out
-    p = _bringup("/dev/null", 0, cfg_dir, "--dry-run", "--jog-duty", "300")
+    p = _bringup("/dev/null", NO_DDS, cfg_dir, "--dry-run", "--jog-duty", "300")
     _, err = p.communicate(timeout=60)
     assert p.returncode == 2 and "jog_duty" in err and "[1, 255]" in err, err
     (cfg_dir / "bridge.yaml").write_text(text.replace("    ramp_hold: 4 ", "    ramp_hold: 0 "))
-    p = _bringup("/dev/null", 0, cfg_dir, "--dry-run")
+    p = _bringup("/dev/null", NO_DDS, cfg_dir, "--dry-run")
     _, err = p.communicate(timeout=60)
     assert p.returncode == 2 and "ramp_hold" in err and "bridge.yaml" in err, err
