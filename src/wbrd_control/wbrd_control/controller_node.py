@@ -1,4 +1,5 @@
-"""wbrd_controller: the H-ADRC / PD / PID controller node (thin; the work is in controller.py).
+"""wbrd_controller: the H-ADRC / PD / PID controller node (thin: the per-measurement policy is
+``wbrd_control.loop.ControllerLoop``, the step ``controller.WbrdController``).
 
 Frame-driven (paper Algorithm 2 returns to Algorithm 1): every new ``joint_states`` message
 produces exactly ONE ``actuation`` (wbrd_interfaces/Actuation: duties and both pumps, one
@@ -46,10 +47,9 @@ from wbrd_common import contract
 from wbrd_common import ros as wros
 
 from .controller import WbrdController
+from .loop import EXIT_SAFE_STOP, ControllerLoop
 from .modes import SupervisorState
 from .params import ControllerParams
-
-EXIT_DONE, EXIT_SAFE_STOP = 0, 3  # (a configuration error exits 2: wros.spin_node)
 
 
 class ControllerNode(Node):
@@ -60,8 +60,7 @@ class ControllerNode(Node):
         self.params: ControllerParams = p
         self.core = WbrdController(p, robot, log_cb=self._on_transition)
         self.get_logger().info("gain certificate:\n" + self.core.certificate.text())
-        self.auto_start = p.auto_start
-        self.exit_when_done = p.exit_when_done
+        self.loop = ControllerLoop(self.core)  # auto_start / exit_when_done from the parameters
         self.exit_code: Optional[int] = None
         io = contract.NODE_IO["wbrd_controller"]
         self.pubs = {t: wros.create_pub(self, t) for t in io["pub"]}
@@ -71,12 +70,7 @@ class ControllerNode(Node):
         ]
         self.sealed = None  # (rear, front) from board/state; None until the first report
         self.board_alarm = ""  # the board reports watchdog / e-stop / fault
-        self.count = 0
-        self.invalid = 0
-        self.repeated = 0  # measurements received again (same stamp)
-        self._last_key: Optional[tuple] = None
         self._last_actuation = None
-        self.started_once = False
         self.last_mode = None
         self.last_pumps = None
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -109,75 +103,56 @@ class ControllerNode(Node):
         self.board_alarm = ", ".join(flags)
 
     def _on_joint_states(self, msg) -> None:
+        """One measurement -> ``ControllerLoop.tick`` (the policy) -> publish its answer."""
         try:
             y = wros.joint_arrays(msg, "position")
         except wros.ContractError as exc:
             self.get_logger().error(f"bad joint_states: {exc}; treated as invalid")
             y = np.full(contract.N_JOINTS, np.nan)
         stamp = msg.header.stamp  # the actuation answers THIS stamp (contract)
-        key = (stamp.sec, stamp.nanosec)
-        if self.count > 0 and key == self._last_key and self._last_actuation is not None:
+        tick = self.loop.tick(
+            wros.stamp_to_sec(stamp),
+            y,
+            self.sealed,
+            self.board_alarm,
+            steady=time.monotonic(),
+            clock=lambda: wros.stamp_to_sec(self.get_clock().now().to_msg()),
+        )
+        if tick.repeated:
             # the same measurement again (the twin re-sends one whose answer it did not get):
-            # the same answer, no second step (the observer must not see dt = 0)
+            # the same answer, no second step
             self.pubs["actuation"].publish(self._last_actuation)
-            self.repeated += 1
-            if np.all(np.isfinite(y)):
-                self.core.sup.last_valid_steady = time.monotonic()  # the sensor is alive
             return
-        self._last_key = key
-        t = wros.stamp_to_sec(stamp)
-        if t == 0.0 and self.count > 0:
-            # an unstamped source (every stamp zero): the reference clock is this node's; the
-            # twin's first tick is t = 0 exactly, hence "after the first measurement"
-            t = wros.stamp_to_sec(self.get_clock().now().to_msg())
-        if self.auto_start and not self.started_once and np.all(np.isfinite(y)):
-            self.started_once = self.core.start_gait() is None
-        sup = self.core.sup
-        if sup.active and self.board_alarm:
-            sup.fault(t, f"the board reports {self.board_alarm}")
-        sup.check_anchor(t, self.sealed)
-        contact = None if self.sealed is None else [float(s) for s in self.sealed]  # free cup sealed
-        try:
-            res = self.core.step(t, y, contact, steady=time.monotonic())
-        except Exception as exc:  # bad input or a model failure: safe state, keep running
-            self.get_logger().error(f"controller step failed: {exc!r}; safe stop")
-            self.core.sup.fault(t, f"controller step failed: {exc}")
-            self._publish_stop(stamp)
-            self._publish_mode()
-            self._check_exit()
-            return
-        self._publish_actuation(stamp, res.duty, res.pumps)  # first: the board waits for it
-        self.count += 1
-        if not np.all(np.isfinite(y)):
-            self.invalid += 1
+        if tick.error is not None:
+            self.get_logger().error(f"controller step failed: {tick.error}; safe stop")
+        self._publish_actuation(stamp, tick.duty, tick.pumps)  # first: the board waits for it
         self._publish_mode()
-        x, xb, h = res.reference
-        self.pubs["reference"].publish(wros.joint_state(stamp, x, xb, h))
-        xa, xhb, rho = res.estimate
-        self.pubs["estimate"].publish(wros.joint_state(stamp, xa, xhb, rho))
-        self._check_exit()
+        if tick.step is not None:
+            x, xb, h = tick.step.reference
+            self.pubs["reference"].publish(wros.joint_state(stamp, x, xb, h))
+            xa, xhb, rho = tick.step.estimate
+            self.pubs["estimate"].publish(wros.joint_state(stamp, xa, xhb, rho))
+        self._log_exit()
 
     def _watchdog(self) -> None:
-        if self.core.check_stale(time.monotonic()):
+        if self.loop.check_stale(time.monotonic()):
             self.get_logger().error("stale measurement: safe stop (duty 0, both pumps holding)")
             self._publish_stop()
             self._publish_mode()
-            self._check_exit()
+            self._log_exit()
 
-    def _check_exit(self) -> None:
-        if not self.exit_when_done or self.exit_code is not None:
+    def _log_exit(self) -> None:
+        """The loop's exit decision, once: logged, and ``exit_code`` set for ``_run``."""
+        ex = self.loop.exit
+        if ex is None or self.exit_code is not None:
             return
-        sup = self.core.sup
-        if sup.state is SupervisorState.SAFE_STOP:
-            self.exit_code = EXIT_SAFE_STOP
-            reason = sup.transitions[-1].reason if sup.transitions else "?"
-            self.get_logger().error(f"safe stop ({reason}): exiting with code {EXIT_SAFE_STOP}")
-        elif sup.state is SupervisorState.IDLE and sup.completed:
-            self.exit_code = EXIT_DONE
-            phases = sum(1 for tr in sup.transitions if tr.new.is_phase and tr.new is not tr.old)
+        self.exit_code = ex.code
+        if ex.code == EXIT_SAFE_STOP:
+            self.get_logger().error(f"safe stop ({ex.reason}): exiting with code {EXIT_SAFE_STOP}")
+        else:
             self.get_logger().info(
-                f"gait done: {phases} phases, {self.count} measurements "
-                f"({self.invalid} invalid), exiting with code 0"
+                f"gait done: {self.loop.phases()} phases, {self.loop.count} measurements "
+                f"({self.loop.invalid} invalid), exiting with code 0"
             )
 
     def _publish_mode(self, force: bool = False) -> None:
@@ -222,9 +197,9 @@ class ControllerNode(Node):
                 f"mode {sup.state}",
                 {
                     "mode": sup.state.value,
-                    "measurements": self.count,
-                    "invalid": self.invalid,
-                    "repeated": self.repeated,
+                    "measurements": self.loop.count,
+                    "invalid": self.loop.invalid,
+                    "repeated": self.loop.repeated,
                     "estop_latched": sup.estop_latched,
                     "phases_left": sup.phases_left,
                     "last_transition": last,

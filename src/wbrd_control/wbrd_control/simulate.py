@@ -1,6 +1,7 @@
 """Closed-loop walk of the pure controller on the planar model (tests and benchmarks).
 
-Lock-step as in the twin: measurement k (stamp t_k, optional noise) -> one command ->
+Lock-step as in the twin, through the one controller loop (``wbrd_control.loop``):
+measurement k (stamp t_k, optional noise) -> one command ->
 held for one period -> next measurement. The anchored plant is re-anchored (reset map of
 its state) when the pumps release; during the overlap the old anchor keeps holding.
 The world pose follows the anchor: mode a anchors the rear tip, mode b the front tip; the
@@ -17,6 +18,7 @@ import numpy as np
 from wbrd_common.config import RobotConfig
 
 from .controller import WbrdController, renumber
+from .loop import ControllerLoop
 from .modes import Anchor, SupervisorState
 from .params import ControllerParams
 from .planar_model import PlanarPlant
@@ -141,15 +143,19 @@ def walk(
     err = ctrl.start_gait(cycles)
     if err:
         raise RuntimeError(err)
-    started = False
+    # the planar model has no vacuum sensing (no sealed flags, no board): its floor contact
+    # is the touch-down guard's input; the gait is started above, the loop decides the end
+    loop = ControllerLoop(ctrl, auto_start=False, exit_when_done=True)
     while t <= max_time:
         pts = world_points(plant, placement)
         q_body = renumber(plant.q, plant.mode)
         y = q_body + noise * rng.standard_normal(5)
-        contact = free_end_contact(pts, ctrl.anchor) if use_contact else None
-        res = ctrl.step(t, y, contact, steady=t)
+        floor = free_end_contact(pts, ctrl.anchor) if use_contact else None
+        tick = loop.tick(t, y, steady=t, floor=floor)
+        if tick.step is None:  # the step failed: the loop made it a safe stop
+            raise RuntimeError(f"controller step failed at t = {t:.3f}: {tick.error}")
+        res = tick.step
         log.transitions.extend(res.transitions)
-        started = started or res.mode.is_phase
         placement = _follow_pumps(plant, placement, res.pumps, t, log)
         log.t.append(t)
         log.mode.append(res.mode)
@@ -161,9 +167,9 @@ def walk(
         log.rho.append(res.estimate[2])
         if record_points:
             log.points.append(pts)
-        if started and res.mode in (SupervisorState.IDLE, SupervisorState.SAFE_STOP):
+        if loop.exit is not None:
             break
-        plant.step(renumber(res.duty, plant.mode), T)
+        plant.step(renumber(res.duty, plant.mode), T)  # the planar model takes the unrounded duty
         t = round(t + T, 9)
     return _walk_metrics(ctrl, plant, placement, log, robot, t)
 
