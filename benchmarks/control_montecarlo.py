@@ -4,7 +4,7 @@
 N seeded random plants (config/sim.yaml ``random``: masses x0.7..1.3 per link, Coulomb and
 viscous friction x0.5..2.5, backlash 0..1.5 deg and dead zone 0..15 counts per joint,
 0..2 torque pulses per phase, camera noise 0.3..0.8 deg), each walked by every controller
-with the in-process runner (wbrd_sim.inprocess: controller core + pybullet twin + renderer +
+with the in-process runner (wbrd_lab.inprocess: controller core + pybullet twin + renderer +
 vision pipeline, lock-stepped as the graph), plus the nominal plant (config as is).
 
 RMS = sqrt(mean ||x - x*||^2) of the twin's ground truth against the reference (rad);
@@ -31,7 +31,7 @@ Usage: benchmarks/control_montecarlo.py [--plants 20] [--cycles 1] [--jobs 1] [-
        [--only F[,F..] | --without F[,F..]] [--out DIR] [--baseline DIR|runs.json]
        (DIR gets montecarlo.png and runs.json)
 ``--baseline`` compares with an earlier run's runs.json on the same twins, twin by twin
-(wbrd_sim.paired: the mean per-twin log change and its standard error; a median of 20 twins
+(wbrd_lab.paired: the mean per-twin log change and its standard error; a median of 20 twins
 moves by several per cent on a fourth-digit gain change, the paired change does not).
 """
 
@@ -49,7 +49,7 @@ CONTROLLERS = ("hadrc", "pd", "pid")
 
 
 def one(job):
-    from wbrd_sim.inprocess import run
+    from wbrd_lab.inprocess import run
 
     ctrl, seed, cycles, files, pinned, scenario = job
     over = {"measurement": "image"}
@@ -158,9 +158,9 @@ def _load_baseline(ap, path: Path, seeds):
 
 
 def _paired(out, runs, base_runs, ctrls, path) -> None:
-    """Per-twin paired change against the baseline (wbrd_sim.paired), per controller the
+    """Per-twin paired change against the baseline (wbrd_lab.paired), per controller the
     baseline has: keys paired_{rms,energy}_{change,se}_<c>, paired_wins_<c> (RMS), paired_n_<c>."""
-    from wbrd_sim.paired import by_seed, paired_log_change
+    from wbrd_lab.paired import by_seed, paired_log_change
 
     for c in ctrls:
         if not by_seed(base_runs, c):

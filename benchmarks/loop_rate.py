@@ -4,7 +4,7 @@ control with 0 missed ticks (issue 13, item 6). The paper runs 20 Hz; goal 100 H
 Two measurements, one JSON object as the LAST stdout line with ``max_rate_hz_inprocess`` and
 ``max_rate_hz_graph`` (0 = not even the lowest rate tried) plus per-rate figures:
 
-* **in-process**: the in-process runner (``wbrd_sim.inprocess.run``, image mode: twin plant
+* **in-process**: the in-process runner (``wbrd_lab.inprocess.run``, image mode: twin plant
   at 1 kHz physics -> twin camera render (config/sim.yaml size, dolly, ``camera.roi``) ->
   vision pipeline -> WbrdController core, lock-stepped exactly as the graph, no DDS) with
   ``rates.control_period`` = 1/f for the plant and the controller (which designs its gains
@@ -46,8 +46,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def inprocess(rate: float, seconds: float) -> dict:
+    from wbrd_lab.inprocess import run
+
     from wbrd_common.config import ConfigError
-    from wbrd_sim.inprocess import run
 
     period = 1.0 / rate
     starts: list = []

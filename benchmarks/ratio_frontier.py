@@ -9,7 +9,7 @@ settings from the tuned defaults (config/control.yaml) to lower bandwidths, each
 N random twins and the nominal twin (through the camera, one gait cycle, as
 control_montecarlo.py), and reports for each: the random median, the nominal RMS, their
 ratio, the median energy, failures, and the per-twin paired RMS change against the
-defaults (wbrd_sim.paired: mean log change +- its standard error).
+defaults (wbrd_lab.paired: mean log change +- its standard error).
 
 Settings: ``defaults``; ``bandwidth xS`` (wc and wo of every joint times S); ``joint 3
 slower`` and ``joints 1, 5 slower`` (wc 6, wo 11 rad/s on those body joints only).
@@ -43,7 +43,7 @@ SLOW_WC, SLOW_WO = 6.0, 11.0  # rad/s on the slowed joints (``joint 3 slower``, 
 
 def settings(scales=SCALES, joints=True):
     """[(name, control_changes)] from the defaults of config/control.yaml."""
-    from wbrd_sim.inprocess import controller_params
+    from wbrd_lab.inprocess import controller_params
 
     p, _ = controller_params("hadrc", 1, (), None)
     wc, wo = np.asarray(p.hadrc.wc, float), np.asarray(p.hadrc.wo, float)
@@ -58,7 +58,7 @@ def settings(scales=SCALES, joints=True):
 
 
 def one(job):
-    from wbrd_sim.inprocess import run
+    from wbrd_lab.inprocess import run
 
     name, changes, seed = job
     over = {"measurement": "image"}
@@ -100,7 +100,7 @@ def main(argv=None) -> int:
         ap.error("--scales: each in (0, 2]")
     if a.plants < 2:
         ap.error("--plants must be >= 2 (the paired change needs two twins)")
-    from wbrd_sim.paired import paired_log_change
+    from wbrd_lab.paired import paired_log_change
 
     sets = settings(scales, not a.no_joints)
     twins = list(range(a.first_seed, a.first_seed + a.plants))

@@ -69,7 +69,7 @@ def main(argv=None) -> int:
             [
                 sys.executable,
                 "-m",
-                "wbrd_sim.inprocess",
+                "wbrd_lab.inprocess_cli",
                 "--controller",
                 a.controller,
                 "--cycles",

@@ -13,9 +13,9 @@ import time
 
 import numpy as np
 
-from wbrd_sim.camera import Camera
 from wbrd_sim.params import load_sim_params
 from wbrd_sim.plant import Plant
+from wbrd_sim.renderer import Renderer
 
 
 def main() -> None:
@@ -41,7 +41,7 @@ def main() -> None:
     p.set_pose(np.deg2rad([-40.0, 0.0, 80.0, 0.0, -40.0]))
     fps = {}
     for w, h in ((320, 240), (640, 480)):
-        cam = Camera(params, w, h)
+        cam = Renderer(params, w, h)
         cam.render(p.cid)  # warm-up
         t0 = time.perf_counter()
         for _ in range(a.frames):

@@ -8,7 +8,7 @@ config/control.yaml. RMS is ||x - x*|| of the twin's ground truth against the re
 at the same stamps, over the recorded run (rad); energy = sum of applied duty squared; a
 run that does not finish its gait (safe stop) is reported in ``failed``.
 
-The same walks also go through the in-process runner (wbrd_sim.inprocess, one process, no
+The same walks also go through the in-process runner (wbrd_lab.inprocess, one process, no
 DDS), whose ranking must agree with the graph's (the graph is the reference).
 
 Prints progress on stderr and one JSON object as the last stdout line:
@@ -77,7 +77,7 @@ def main(argv=None) -> int:
                 plot(run, Path(tmp) / f"{ctrl}.png")
                 a.out.mkdir(parents=True, exist_ok=True)
                 shutil.copy(Path(tmp) / f"{ctrl}.png", a.out / f"{ctrl}.png")
-    from wbrd_sim.inprocess import run
+    from wbrd_lab.inprocess import run
 
     for ctrl in ("hadrc", "pd", "pid"):
         r = run(ctrl, a.cycles, measurement="image")

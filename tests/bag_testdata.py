@@ -3,9 +3,9 @@
 from pathlib import Path
 
 import numpy as np
+from wbrd_lab.redrive import _Encoders, _joint_state
 
 from wbrd_bag.bag_writer import BagWriter, qos_yaml
-from wbrd_bag.redrive import _Encoders, _joint_state
 
 ENC = _Encoders()
 T0 = 1_000_000_000

@@ -13,12 +13,12 @@ import yaml
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import Stores, get_typestore
+from wbrd_lab.redrive import _Encoders, _joint_state
 
 from graph_util import NodeProcess, executable, node_args, ros_env, wait_for
 from wbrd_bag.bag_reader import read_messages
 from wbrd_bag.bag_writer import BagWriter, qos_yaml
 from wbrd_bag.recover import is_complete, recover
-from wbrd_bag.redrive import _Encoders, _joint_state
 from wbrd_common import ros as wros
 
 

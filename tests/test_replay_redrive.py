@@ -7,10 +7,10 @@ import subprocess
 import numpy as np
 import pytest
 from mcap_ros2.reader import read_ros2_messages
+from wbrd_lab.redrive import controller_params, redrive
 
 from graph_util import ROOT, executable, ros_env
 from wbrd_bag.bag_reader import custom_data, node_parameters
-from wbrd_bag.redrive import controller_params, redrive
 
 FIXTURE = ROOT / "bags" / "gait_hadrc_1cycle"
 
@@ -52,7 +52,7 @@ def test_redrive_cli_with_pd_gives_a_bag_the_report_compares(tmp_path):
     pd.write_text("/**/wbrd_controller:\n  ros__parameters:\n    controller: pd\n")
     out = subprocess.run(
         [
-            str(executable("wbrd_bag", "wbrd_redrive")),
+            str(executable("wbrd_lab", "wbrd_redrive")),
             str(FIXTURE),
             "--params",
             str(pd),
@@ -90,7 +90,7 @@ def test_redrive_cli_with_pd_gives_a_bag_the_report_compares(tmp_path):
 
 def test_redrive_refuses_a_missing_params_file(tmp_path):
     out = subprocess.run(
-        [str(executable("wbrd_bag", "wbrd_redrive")), str(FIXTURE), "--params", str(tmp_path / "nope.yaml")],
+        [str(executable("wbrd_lab", "wbrd_redrive")), str(FIXTURE), "--params", str(tmp_path / "nope.yaml")],
         capture_output=True,
         text=True,
         env=ros_env(0),

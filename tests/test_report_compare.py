@@ -5,9 +5,9 @@ import json
 import subprocess
 
 from PIL import Image
+from wbrd_lab.redrive import controller_params, redrive
 
 from graph_util import ROOT, executable, ros_env
-from wbrd_bag.redrive import controller_params, redrive
 
 FIXTURE = ROOT / "bags" / "gait_hadrc_1cycle"
 

@@ -33,7 +33,7 @@ def _worker(storage, *extra):
     env = dict(os.environ)
     env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
     return subprocess.Popen(
-        [sys.executable, "-m", "wbrd_sim.tune", *ARGS, "--storage", storage, *extra],
+        [sys.executable, "-m", "wbrd_lab.tune_cli", *ARGS, "--storage", storage, *extra],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -94,7 +94,7 @@ def test_a_study_refuses_another_controller(tmp_path):
         [
             sys.executable,
             "-m",
-            "wbrd_sim.tune",
+            "wbrd_lab.tune_cli",
             "--controller",
             "pd",
             "--study",

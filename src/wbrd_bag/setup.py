@@ -22,7 +22,6 @@ setup(
             'wbrd_player = wbrd_bag.player_node:main',
             'wbrd_report = wbrd_bag.report:main',
             'wbrd_bag = wbrd_bag.recover:main',
-            'wbrd_redrive = wbrd_bag.redrive:main',
             'wbrd_foxglove = wbrd_bag.foxglove_node:main',
         ],
     },

@@ -19,8 +19,6 @@ setup(
     entry_points={
         "console_scripts": [
             'wbrd_sim = wbrd_sim.sim_node:main',
-            'wbrd_inprocess = wbrd_sim.inprocess:main',
-            'wbrd_tune = wbrd_sim.tune:main',
         ],
     },
 )

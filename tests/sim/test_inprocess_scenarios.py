@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from wbrd_sim.camera import Camera
 from wbrd_sim.measure import render_frame
 from wbrd_sim.params import load_sim_params
 from wbrd_sim.plant import Plant
+from wbrd_sim.renderer import Renderer
 from wbrd_sim.sim_schema import parse_pulses
 
 
@@ -127,7 +127,7 @@ def test_pinned_factors_keep_the_full_plants_values_and_nominal_elsewhere():
 def test_camera_noise_moves_the_drawn_chain_and_restores_the_plant():
     p = _plant()
     try:
-        cam = Camera(p.params)
+        cam = Renderer(p.params)
         q0, qd0, _ = p.joint_state()
         clean = render_frame(p, cam, np.random.default_rng(0), 0.0)
         noisy = render_frame(p, cam, np.random.default_rng(0), math.radians(2.0))

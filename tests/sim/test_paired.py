@@ -1,4 +1,4 @@
-"""Paired Monte-Carlo comparison (wbrd_sim.paired) and ``control_montecarlo.py --baseline``:
+"""Paired Monte-Carlo comparison (wbrd_lab.paired) and ``control_montecarlo.py --baseline``:
 the per-twin log change, its standard error, and the refusals; the benchmark end to end on
 real twins (its own runs as the baseline: deterministic, so the change is exactly 0)."""
 
@@ -10,8 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from wbrd_sim.paired import by_seed, paired_log_change
+from wbrd_lab.paired import by_seed, paired_log_change
 
 ROOT = Path(__file__).resolve().parents[2]
 

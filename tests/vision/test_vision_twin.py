@@ -1,7 +1,7 @@
 """The twin's rendered images against its ground truth over a whole gait: RMS <= 1 deg at
 320x240, in the contract's sign (issue 5, "Must show" 2).
 
-Two renderers: the twin's own ``wbrd_sim.camera.render_pose`` (skipped if that package is
+Two renderers: the twin's own ``wbrd_sim.renderer.render_pose`` (skipped if that package is
 missing) and pybullet driven directly (tests/vision/twin_render.py: the project's URDF, base
 on the floor, config/sim.yaml's camera), so the test stands on its own."""
 
@@ -20,17 +20,17 @@ def cam():
 
 
 def test_twin_package_renderer_gait(cfg):
-    camera = pytest.importorskip("wbrd_sim.camera")
+    renderer = pytest.importorskip("wbrd_sim.renderer")
     pipe = MarkerPipeline(cfg)
     errs = []
     for q, _ in gait_poses(24):
-        img, marker_px = camera.render_pose(q, 320, 240)
+        img, marker_px = renderer.render_pose(q, 320, 240)
         m = pipe.process(img)
         assert np.all(np.isfinite(m.angles)) and m.side == 1
         assert np.abs(m.points - marker_px).max() < 0.6  # centroids vs the twin's projection
         errs.append(np.degrees(m.angles - q))
     rms = float(np.sqrt(np.mean(np.square(errs))))
-    print(f"wbrd_sim.camera gait: rms {rms:.3f} deg")
+    print(f"wbrd_sim.renderer gait: rms {rms:.3f} deg")
     assert rms <= 1.0
 
 

@@ -1,15 +1,18 @@
-"""Reading a bag written by wbrd_recorder or rosbag2 (MCAP storage), no rclpy."""
+"""Reading a bag written by wbrd_recorder or rosbag2 (MCAP storage), no rclpy; also the
+records of a file whose writer was killed (``scan``, up to the tear: what ``recover`` rewrites)."""
 
 from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Iterator, List, Optional
+from typing import Dict, Iterator, List, Optional, Tuple
 
 import yaml
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 
 
 @dataclass(frozen=True)
@@ -22,11 +25,66 @@ class BagMessage:
     qos: str
 
 
+MAGIC = b"\x89MCAP0\r\n"
+
+
+def is_complete(path: Path) -> bool:
+    """Whether an MCAP file ends in a footer and the closing magic (what rosbags checks)."""
+    size = path.stat().st_size
+    if size < 8 + 37:
+        return False
+    with open(path, "rb") as fh:
+        head = fh.read(8)
+        fh.seek(-37, 2)
+        tail = fh.read(37)
+    return head == MAGIC and tail[-8:] == MAGIC and tail[0] == 0x02
+
+
+@dataclass
+class Scan:
+    """What the readable part of one MCAP file holds."""
+
+    schemas: Dict[int, Schema]
+    channels: Dict[int, Channel]
+    messages: List[Message]
+    metadata: List[Metadata]
+    torn: bool  # the scan ended at a tear (not at the footer)
+
+
+def scan(path: Path) -> Scan:
+    """Every record up to the end or the first broken one (a torn chunk, a cut record)."""
+    schemas, channels, messages, metadata = {}, {}, [], []
+    torn = False
+    with open(path, "rb") as fh:
+        try:
+            for rec in StreamReader(fh, skip_magic=False, emit_chunks=False).records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                elif isinstance(rec, Message):
+                    if rec.channel_id in channels:
+                        messages.append(rec)
+                elif isinstance(rec, Metadata):
+                    metadata.append(rec)
+        except Exception:  # McapError, EOFError, struct/zstd/lz4 errors on a cut chunk or record
+            torn = True
+    return Scan(schemas, channels, messages, metadata, torn)
+
+
+def bag_files(folder: Path) -> List[Path]:
+    """The bag's .mcap files in split order (``<name>_0.mcap``, ``_1`` ...)."""
+
+    def index(p: Path) -> Tuple[int, str]:
+        tail = p.stem.rsplit("_", 1)[-1]
+        return (int(tail) if tail.isdigit() else 1 << 30, p.name)
+
+    return sorted(Path(folder).glob("*.mcap"), key=index)
+
+
 def mcap_files(bag: Path) -> List[Path]:
     """The bag's .mcap files in order: those metadata.yaml names (if they exist), else every
     ``*.mcap`` of the folder in split order."""
-    from .recover import bag_files
-
     bag = Path(bag)
     if bag.is_file():
         return [bag]
@@ -58,8 +116,6 @@ def custom_data(bag: Path) -> Dict[str, str]:
 def node_parameters(bag: Path, node: str) -> Optional[dict]:
     """The parameters ``node`` ran with, as the recorder stored them (MCAP metadata record
     ``wbrd_params/<node>``: key ``yaml`` = a ros__parameters file body), or None."""
-    from .recover import scan
-
     for path in mcap_files(bag):
         for md in scan(path).metadata:
             if md.name == f"wbrd_params/{node}":
@@ -89,8 +145,6 @@ def bag_info(bag: Path) -> dict:
 
 def _scan_unfinished(path: Path, topics: Optional[List[str]]) -> List[BagMessage]:
     """Messages of a file whose writer was killed (no footer/summary), up to the tear."""
-    from .recover import scan
-
     s = scan(path)
     out = []
     for rec in s.messages:

@@ -19,15 +19,13 @@ import argparse
 import json
 import os
 import sys
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional
 
 import yaml
-from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
 from mcap.writer import Writer
 
+from .bag_reader import Scan, bag_files, bag_info, is_complete, scan
 from .bag_writer import (
     FileInfo,
     TopicInfo,
@@ -35,52 +33,6 @@ from .bag_writer import (
     compression_type,
     write_metadata_yaml,
 )
-
-MAGIC = b"\x89MCAP0\r\n"
-
-
-def is_complete(path: Path) -> bool:
-    """Whether an MCAP file ends in a footer and the closing magic (what rosbags checks)."""
-    size = path.stat().st_size
-    if size < 8 + 37:
-        return False
-    with open(path, "rb") as fh:
-        head = fh.read(8)
-        fh.seek(-37, 2)
-        tail = fh.read(37)
-    return head == MAGIC and tail[-8:] == MAGIC and tail[0] == 0x02
-
-
-@dataclass
-class Scan:
-    """What the readable part of one MCAP file holds."""
-
-    schemas: Dict[int, Schema]
-    channels: Dict[int, Channel]
-    messages: List[Message]
-    metadata: List[Metadata]
-    torn: bool  # the scan ended at a tear (not at the footer)
-
-
-def scan(path: Path) -> Scan:
-    """Every record up to the end or the first broken one (a torn chunk, a cut record)."""
-    schemas, channels, messages, metadata = {}, {}, [], []
-    torn = False
-    with open(path, "rb") as fh:
-        try:
-            for rec in StreamReader(fh, skip_magic=False, emit_chunks=False).records:
-                if isinstance(rec, Schema):
-                    schemas[rec.id] = rec
-                elif isinstance(rec, Channel):
-                    channels[rec.id] = rec
-                elif isinstance(rec, Message):
-                    if rec.channel_id in channels:
-                        messages.append(rec)
-                elif isinstance(rec, Metadata):
-                    metadata.append(rec)
-        except Exception:  # McapError, EOFError, struct/zstd/lz4 errors on a cut chunk or record
-            torn = True
-    return Scan(schemas, channels, messages, metadata, torn)
 
 
 def rewrite(src: Scan, dest: Path, compression: str = "zstd") -> FileInfo:
@@ -130,16 +82,6 @@ def _topics(scans: List[Scan]) -> Dict[str, TopicInfo]:
             )
             t.count += sum(1 for m in s.messages if m.channel_id == c.id)
     return topics
-
-
-def bag_files(folder: Path) -> List[Path]:
-    """The bag's .mcap files in split order (``<name>_0.mcap``, ``_1`` ...)."""
-
-    def index(p: Path) -> Tuple[int, str]:
-        tail = p.stem.rsplit("_", 1)[-1]
-        return (int(tail) if tail.isdigit() else 1 << 30, p.name)
-
-    return sorted(Path(folder).glob("*.mcap"), key=index)
 
 
 def recover(folder: Path, backup: bool = True, force: bool = False, compression: str = "zstd") -> dict:
@@ -211,8 +153,6 @@ def main(argv: Optional[List[str]] = None) -> int:
         return 2
     try:
         if a.cmd == "info":
-            from .bag_reader import bag_info
-
             print(json.dumps(bag_info(a.bag)))
             return 0
         out = recover(a.bag, backup=not a.no_backup, force=a.force, compression=a.compression)

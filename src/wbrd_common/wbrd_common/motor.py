@@ -2,7 +2,7 @@
 motor bank and the planar test plant.
 
 Per joint, output side of the gearbox, parameters from ``config/robot.yaml`` ``motor``
-(:class:`wbrd_common.config.MotorParams`); armature inductance neglected (L/R << 1 ms):
+(:class:`wbrd_common.robot_params.MotorSection`); armature inductance neglected (L/R << 1 ms):
 
 * voltage from signed duty (paper Algorithm 2): ``V = V_s clip(d, +-d_max) / d_max``;
 * armature current with back-EMF and the driver's current limit:
@@ -22,12 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import MotorParams
+from .robot_params import MotorSection
 
 
 @dataclass(frozen=True)
 class DcMotor:
-    """Constants of the nominal motor model, precomputed once from :class:`MotorParams`."""
+    """Constants of the nominal motor model, precomputed once from :class:`MotorSection`."""
 
     resistance: float  # R, ohm
     current_limit: float  # I_max, A
@@ -37,7 +37,7 @@ class DcMotor:
     duty_max: float  # d_max (the contract's PWM resolution)
 
     @classmethod
-    def from_params(cls, m: MotorParams) -> DcMotor:
+    def from_params(cls, m: MotorSection) -> DcMotor:
         return cls(
             float(m.resistance),
             float(m.current_limit),

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Tuple
 
+from . import contract
 from .typed_config import param, section
 
 COLOUR_NAMES = ("orange", "green", "magenta", "blue")
@@ -36,6 +37,9 @@ class ChainParams:
 
 @dataclass(frozen=True)
 class MotorSection:
+    """DC gear motor + driver, SI (``motor``): the one motor section every package uses (the
+    controller's duty map, the nominal motor model, the twin's motors)."""
+
     supply_voltage: float = param("H-bridge supply at full duty", "V", gt=0.0)
     resistance: float = param("armature resistance", "ohm", gt=0.0)
     torque_constant: float = param("motor torque constant", "N m/A", gt=0.0)
@@ -46,6 +50,21 @@ class MotorSection:
     current_limit: float = param("driver current limit", "A", gt=0.0)
     coulomb_friction: float = param("Coulomb friction at the output (nominal)", "N m", ge=0.0)
     viscous_friction: float = param("viscous friction at the output (nominal)", "N m s/rad", ge=0.0)
+
+    @property
+    def duty_max(self) -> int:
+        """8-bit PWM (paper Algorithm 2, Remark 5): the contract's DUTY_MAX, not a config value."""
+        return contract.DUTY_MAX
+
+    @property
+    def stall_torque(self) -> float:
+        """Output torque at zero speed and full duty, with the driver's current limit."""
+        i = min(self.supply_voltage / self.resistance, self.current_limit)
+        return self.gear_efficiency * self.gear_ratio * self.torque_constant * i
+
+    @property
+    def reflected_inertia(self) -> float:
+        return self.rotor_inertia * self.gear_ratio**2
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Tuple, Type, TypeVar
 
 from .errors import ConfigError
+from .param_files import flatten, load_param_file
 
 T = TypeVar("T")
 
@@ -259,8 +260,6 @@ def to_dict(obj: Any) -> Dict[str, Any]:
 
 def source_of(key: str, files: Sequence[str], node_name: str) -> List[str]:
     """Which of the params ``files`` set the dotted ``key`` for ``node_name`` (for error messages)."""
-    from .config import flatten, load_param_file
-
     found = []
     for f in files:
         try:

@@ -19,8 +19,8 @@ from typing import Optional
 
 import numpy as np
 
-from wbrd_common.config import MotorParams
 from wbrd_common.motor import DcMotor
+from wbrd_common.robot_params import MotorSection
 
 
 class DutyMap:
@@ -33,7 +33,7 @@ class DutyMap:
     limit, so the observer sees the torque the motor can actually give.
     """
 
-    def __init__(self, motor: MotorParams):
+    def __init__(self, motor: MotorSection):
         self.motor = m = DcMotor.from_params(motor)
         self.duty_max = m.duty_max
         # duty_for_torque with the constants folded (every step)

@@ -188,7 +188,7 @@ _ROBOT_SECTIONS = frozenset(f.name for f in dataclasses.fields(RobotParams))
 
 # Keys added after bags were first recorded, with the value that reproduces what the
 # controller did before the key existed: a bag's recorded parameters lack them, and re-drive
-# (wbrd_bag.redrive) fills them from here, not from today's defaults.
+# (wbrd_lab.redrive) fills them from here, not from today's defaults.
 BEFORE_KEY_EXISTED: Dict[str, Any] = {"hadrc.error_source": "measurement", "executor": "single"}
 
 

@@ -34,8 +34,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from wbrd_common.config import MotorParams
 from wbrd_common.motor import DcMotor
+from wbrd_common.robot_params import MotorSection
 
 
 @dataclass
@@ -54,7 +54,7 @@ class MotorErrors:
 class MotorBank:
     """The five joint motors (body numbering)."""
 
-    def __init__(self, motor: MotorParams, errors: MotorErrors = MotorErrors(), n: int = 5):
+    def __init__(self, motor: MotorSection, errors: MotorErrors = MotorErrors(), n: int = 5):
         if errors.coulomb_model not in ("constraint", "smooth"):
             raise ValueError(f"coulomb_model must be constraint|smooth, got {errors.coulomb_model!r}")
         self.dead_zone = np.broadcast_to(np.asarray(errors.dead_zone, float), (n,)).copy()

@@ -50,10 +50,10 @@ from wbrd_common import config as cfg
 from wbrd_common import contract
 from wbrd_common import ros as wros
 
-from .camera import Camera
 from .measure import camera_noise_rad, joint_noise_rad, render_frame
 from .params import merge, resolve_scenario
 from .plant import Plant
+from .renderer import Renderer
 from .sim_schema import SimParams
 from .twin_board import TwinBoard
 
@@ -119,7 +119,7 @@ class SimNode(Node):
         self.plant, self.params = plant, params
         if old is not None:
             old.close()
-        self.camera = Camera(params)
+        self.renderer = Renderer(params)
         c = plant.cfg
         self.rtf = c.real_time_factor
         self.timeout = c.command_timeout
@@ -177,7 +177,7 @@ class SimNode(Node):
         self.pubs["/clock"].publish(Clock(clock=stamp))
         q, qd, tau = self.plant.joint_state()
         if self.measurement == "image":
-            img = render_frame(self.plant, self.camera, self.rng, self.camera_noise)
+            img = render_frame(self.plant, self.renderer, self.rng, self.camera_noise)
             self._meas = ("camera/image_raw", wros.rgb_to_image(img, stamp=stamp, frame_id="wbrd_camera"))
         else:
             meas = q + (self.rng.normal(0.0, self.noise, 5) if self.noise > 0 else 0.0)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from wbrd_common.config import load_robot
-from wbrd_sim.camera import Camera, render_pose
 from wbrd_sim.params import load_sim_params
+from wbrd_sim.renderer import Renderer, render_pose
 
 POSES_DEG = [
     [0, 0, 0, 0, 0],
@@ -76,7 +76,7 @@ def test_supersampling_cuts_the_twins_angle_error():
     angle error into the nominal twin's measurement; 2 x 2 supersampling cuts it below 60 %
     (measured 0.40-0.49 -> 0.16-0.23 deg per joint over one gait cycle), through the whole
     vision pipeline of a lock-stepped walk."""
-    from wbrd_sim.inprocess import run
+    from wbrd_lab.inprocess import run
 
     std = {}
     for s in (1, 2):
@@ -89,7 +89,7 @@ def test_supersampling_cuts_the_twins_angle_error():
 
 def test_projection_geometry_matches_the_contract():
     """Image x = world +x, image y down = world -z, square pixels, side view from -y."""
-    cam = Camera(load_sim_params(), 640, 480)
+    cam = Renderer(load_sim_params(), 640, 480)
     p = cam.project([[0.0, -0.022, 0.05], [0.1, -0.022, 0.05], [0.0, -0.022, 0.15]])
     dx = p[1] - p[0]
     dz = p[2] - p[0]
@@ -104,7 +104,7 @@ def test_image_noise_is_seeded():
 
     p = Plant(params)
     try:
-        cam = Camera(params)
+        cam = Renderer(params)
         a = cam.render(p.cid, np.random.default_rng(1))
         b = cam.render(p.cid, np.random.default_rng(1))
         c = cam.render(p.cid, None)
@@ -127,8 +127,8 @@ def test_roi_render_is_the_full_render(size, supersample):
     params = merge(load_sim_params(), {"camera": {"supersample": supersample}})
     p = Plant(params)
     try:
-        roi = Camera(params, *size)
-        full = Camera(merge(params, {"camera": {"roi": False}}), *size)
+        roi = Renderer(params, *size)
+        full = Renderer(merge(params, {"camera": {"roi": False}}), *size)
         assert roi.roi and not full.roi
         boxes = []
         for pose in POSES_DEG + [[-70, 30, 85, -40, -60]]:
@@ -162,7 +162,7 @@ def test_robot_only_roi_is_the_full_scene_roi(supersample):
     params = merge(load_sim_params(), {"camera": {"supersample": supersample}})
     p = Plant(params)
     try:
-        fast, ref = Camera(params), Camera(params)
+        fast, ref = Renderer(params), Renderer(params)
         used = []  # per frame: composited robot-only (True) or fell back to the full scene
         robot_only = fast._robot_only
         fast._robot_only = lambda *a: used.append(robot_only(*a)) or used[-1]  # type: ignore[method-assign]

@@ -1,7 +1,7 @@
 """The in-process runner: controller core + twin plant + camera renderer + vision pipeline in
 ONE process, lock-stepped exactly as the node graph runs them, without DDS. For Monte Carlo,
 tuning and quick experiments; the graph stays the reference (tests/sim/test_inprocess_agreement.py
-keeps the two in agreement).
+checks that both feed the loop the same inputs).
 
 Per tick k (t_k = k * period), as ``wbrd_sim.sim_node`` + ``wbrd_camera`` + ``wbrd_controller``:
 
@@ -9,12 +9,13 @@ Per tick k (t_k = k * period), as ``wbrd_sim.sim_node`` + ``wbrd_camera`` + ``wb
    in image mode, noisy ground truth otherwise), stamped t_k (the stamp's 1 ns rounding is
    reproduced: the controller sees ``sec + nanosec * 1e-9``); the pipeline's hint is the
    camera node's: the reference of tick k-1 moved on by its rate, x* + x_b* (t_k - t_{k-1});
-2. the controller node's callback: auto start on the first all-finite measurement, the
-   anchor check with the board's sealed flags of the previous tick (``board/state`` is
-   published after the actuation is applied, before the plant steps, so measurement k sees
-   the flags of tick k-1; none before the first), ``WbrdController.step``;
-3. the actuation (duties rounded to counts, as ``wros.actuation_msg``) is applied: pumps at
-   t_k, duties ``latency`` later, the sealed flags read, the plant advances one period.
+2. the controller node's loop, the same object (``wbrd_control.loop.ControllerLoop.tick``:
+   auto start, anchor check, step, fault on exception, duty in counts, exit decision) fed what
+   the node is fed: the measurement, its stamp time and the board's sealed flags of the
+   previous tick (``board/state`` is published after the actuation is applied, before the
+   plant steps, so measurement k sees the flags of tick k-1; none before the first);
+3. the actuation is applied: pumps at t_k, duties ``latency`` later, the sealed flags read,
+   the plant advances one period.
 
 Never a missed tick (the graph's ``command_timeout`` cannot occur in-process). The
 controller's steady clock (stale-measurement watchdog) is the sim time here, so a run is
@@ -23,45 +24,31 @@ deterministic for a seed; in the graph it is the wall clock.
 The run ends as the controller node's ``exit_when_done``: gait done (IDLE after its cycles)
 or a safe stop; ``max_ticks`` (default: enough for every phase to use its Ts) is a time-out.
 
-CLI: ``wbrd_inprocess --controller hadrc --cycles 1 [--scenario NAME] [--seed N] [--plot out.png]``
-prints progress on stderr and the run's summary as one JSON line.
+CLI (``wbrd_lab.inprocess_cli``): ``wbrd_inprocess --controller hadrc --cycles 1 [--scenario NAME]
+[--seed N] [--plot out.png]`` prints progress on stderr and the run's summary as one JSON line.
 """
 
 from __future__ import annotations
 
-import gc
-import os
-import sys
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
 
-# Run as the command (``wbrd_inprocess`` / ``python -m wbrd_sim.inprocess``), set before numpy
-# is imported:
-# * no cyclic garbage collection: importing numpy, OpenCV, the controller and the vision
-#   allocates many long-lived objects (~60 young-generation collections, ~50 ms of the
-#   start-up) and the loop makes no reference cycles (checked: gc.collect() after a run finds
-#   none); the process ends right after the run (main());
-# * one OpenBLAS thread unless the caller chose otherwise: the lock-step loop is one thread
-#   and its matrices are tiny (4x4, 2x2: never split over threads, same results), but idle
-#   OpenBLAS workers spin after each call (~0.25 s of CPU per walk, taken from a 2-core box).
-_COMMAND = __name__ == "__main__" or os.path.basename(sys.argv[0]) == "wbrd_inprocess"
-if _COMMAND:
-    gc.disable()
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import math  # noqa: E402
-import time  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from wbrd_common import config as cfg  # noqa: E402
-
-from .camera import Camera  # noqa: E402
-from .measure import camera_noise_rad, joint_noise_rad, render_frame  # noqa: E402
-from .params import load_sim_params, merge  # noqa: E402
-from .plant import Plant  # noqa: E402
+from wbrd_common import config as cfg
+from wbrd_control.controller import WbrdController
+from wbrd_control.loop import ControllerLoop
+from wbrd_control.params import load, override
+from wbrd_sim.measure import camera_noise_rad, joint_noise_rad, render_frame
+from wbrd_sim.params import load_sim_params, merge
+from wbrd_sim.plant import Plant
+from wbrd_sim.renderer import Renderer
+from wbrd_vision.hint import ReferenceHint
+from wbrd_vision.params import NODE_NAME as VISION_NODE
+from wbrd_vision.params import VisionConfig, vision_config
+from wbrd_vision.pipeline import MarkerPipeline
 
 OUTCOMES = ("done", "safe_stop", "timeout")
 
@@ -90,6 +77,7 @@ class RunResult:
     wall_s: float
     violations: int = 0  # ticks with a true angle beyond a Table 1 limit
     contact: Optional[np.ndarray] = None  # (N, 4) twin ground truth [rear_on, front_on, rear_N, front_N]
+    sealed: Optional[np.ndarray] = None  # (N, 2) the sealed flags the loop was fed (NaN: no report yet)
 
     @property
     def failed(self) -> bool:
@@ -127,8 +115,6 @@ def controller_params(
 ):
     """(ControllerParams, RobotConfig) of config/control.yaml + ``files`` with the run's
     choices (as the graph's ``-p controller:=... cycles:=... auto_start:=true``)."""
-    from wbrd_control.params import load, override
-
     p, robot = load(files)
     ch = {"controller": controller, "cycles": int(cycles), "auto_start": True, "exit_when_done": True}
     ch.update(changes or {})
@@ -154,13 +140,6 @@ def run(
     (else config/sim.yaml + ``scenario`` + ``sim_overrides``); ``control_changes``: dotted
     ControllerParams keys (``{"hadrc.wo": [...]}``); ``on_core`` gets the WbrdController
     before the first tick (instrumentation for analysis)."""
-    from wbrd_control.controller import WbrdController
-    from wbrd_control.modes import SupervisorState
-    from wbrd_vision.hint import ReferenceHint
-    from wbrd_vision.params import NODE_NAME as VISION_NODE
-    from wbrd_vision.params import VisionConfig, vision_config
-    from wbrd_vision.pipeline import MarkerPipeline
-
     wall0 = time.perf_counter()
     params = dict(sim_params) if sim_params is not None else load_sim_params(scenario, sim_overrides)
     if measurement is not None:
@@ -172,11 +151,11 @@ def run(
     if on_core is not None:
         on_core(core)
     plant = Plant(params)
-    camera: Optional[Camera] = None
+    camera: Optional[Renderer] = None
     try:
         c = plant.cfg
         image = c.measurement == "image"
-        camera = Camera(params) if image else None
+        camera = Renderer(params) if image else None
         vparams = cfg.load_node_params(VISION_NODE)
         pipe = MarkerPipeline(VisionConfig.from_params(vparams)) if image else None
         vnode = vision_config(vparams)
@@ -187,9 +166,9 @@ def run(
         if max_ticks is None:
             max_ticks = int(math.ceil((2 * cycles * (p.supervisor.ts + 2.0) + 5.0) / period))
         lo, hi = np.asarray(robot.lower), np.asarray(robot.upper)
+        loop = ControllerLoop(core, auto_start=True, exit_when_done=True)  # as the graph's walk
         sealed = None
-        started = False
-        T, Q, Y, R, U, M, C = [], [], [], [], [], [], []
+        T, Q, Y, R, U, M, C, S = [], [], [], [], [], [], [], []
         outcome, reason = "timeout", f"no end of the gait within {max_ticks} ticks"
         for k in range(max_ticks):
             t = k * period
@@ -206,41 +185,30 @@ def run(
                     y = np.full(5, np.nan)
             else:
                 y = q + (rng.normal(0.0, jnoise, 5) if jnoise > 0 else 0.0)
-            if not started and np.all(np.isfinite(y)):
-                started = core.start_gait() is None
-            sup = core.sup
-            sup.check_anchor(tc, sealed)
-            contact: Optional[List[float]] = None if sealed is None else [float(s) for s in sealed]
-            try:
-                res = core.step(tc, y, contact, steady=tc)
-                duty, pumps, refx = res.duty, res.pumps, res.reference[0]
+            tick = loop.tick(tc, y, sealed, steady=tc)  # (the twin's board raises no alarm)
+            if tick.step is not None:
+                refx = tick.step.reference[0]
                 if vnode.reference_hint:
-                    hint.update(tc, refx, res.reference[1])
-            except Exception as exc:  # noqa: BLE001 - as the node: safe stop, keep the record
-                sup.fault(tc, f"controller step failed: {exc}")
-                duty, pumps, refx = np.zeros(5), sup.pumps, np.full(5, np.nan)
-            duty = np.clip(
-                np.rint(np.asarray(duty, float)), -plant.robot.motor.duty_max, plant.robot.motor.duty_max
-            )
+                    hint.update(tc, refx, tick.step.reference[1])
+            else:
+                refx = np.full(5, np.nan)
+            duty = tick.duty
             T.append(t)
             Q.append(q)
             Y.append(y)
             R.append(np.asarray(refx, float))
             U.append(duty)
-            M.append(sup.state.value)
+            M.append(tick.mode.value)
             C.append(plant.contact())
-            plant.set_pumps(pumps)
+            S.append((math.nan, math.nan) if sealed is None else tuple(float(f) for f in sealed))
+            plant.set_pumps(tick.pumps)
             plant.command(duty, at=t + latency)
             sealed = plant.sealed()
             plant.step(plant.steps_per_tick)
             if progress and k % progress_every == 0:
                 progress(f"[inprocess] {controller} seed {plant.seed}: tick {k} t={t:.2f}s mode={M[-1]}")
-            if sup.state is SupervisorState.SAFE_STOP:
-                outcome = "safe_stop"
-                reason = sup.transitions[-1].reason if sup.transitions else "safe stop"
-                break
-            if sup.state is SupervisorState.IDLE and sup.completed:
-                outcome, reason = "done", "gait completed"
+            if loop.exit is not None:
+                outcome, reason = loop.exit.outcome, loop.exit.reason
                 break
         q_arr, r_arr, u_arr = np.array(Q), np.array(R), np.array(U)
         ok = np.all(np.isfinite(r_arr), axis=1) & np.all(np.isfinite(q_arr), axis=1)
@@ -264,6 +232,7 @@ def run(
             advance=float(plant.advance()),
             wall_s=time.perf_counter() - wall0,
             contact=np.array(C),
+            sealed=np.array(S, float).reshape(-1, 2),
             violations=int(np.count_nonzero(np.any((q_arr < lo) | (q_arr > hi), axis=1))),
         )
     finally:
@@ -298,56 +267,3 @@ def plot(result: RunResult, path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
-
-
-def main(argv=None) -> int:
-    """The ``wbrd_inprocess`` command. Run as the command (the console script, or
-    ``python -m wbrd_sim.inprocess``) the process ends right after its output is flushed,
-    skipping the interpreter's teardown of pybullet / OpenCV / numpy (~0.1 s of a ~1 s run;
-    every client is already disconnected and nothing is left to write), unless a profiler or
-    tracer (coverage) is installed."""
-    code = _main(argv)
-    if argv is None and os.path.basename(sys.argv[0]) == "wbrd_inprocess":
-        _exit_now(code)
-    return code
-
-
-def _exit_now(code: int) -> None:
-    sys.stdout.flush()
-    sys.stderr.flush()
-    if sys.getprofile() is None and sys.gettrace() is None:  # (profilers, coverage: let them write)
-        os._exit(code)
-    raise SystemExit(code)
-
-
-def _main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="wbrd_inprocess", description=__doc__.splitlines()[0])
-    ap.add_argument("--controller", choices=("hadrc", "pd", "pid"), default="hadrc")
-    ap.add_argument("--cycles", type=int, default=1)
-    ap.add_argument("--scenario", default=None, help="name in config/scenarios/ or a path")
-    ap.add_argument("--seed", type=int, default=None)
-    ap.add_argument("--measurement", choices=("image", "joint_states"), default=None)
-    ap.add_argument("--params-file", action="append", default=[], help="extra controller params file")
-    ap.add_argument("--plot", default=None, help="write a PNG of the run here")
-    a = ap.parse_args(argv)
-    try:
-        res = run(
-            a.controller,
-            a.cycles,
-            a.scenario,
-            seed=a.seed,
-            measurement=a.measurement,
-            control_files=a.params_file,
-            progress=lambda s: print(s, file=sys.stderr),
-        )
-    except (cfg.ConfigError, ValueError) as exc:
-        print(f"wbrd_inprocess: {exc}", file=sys.stderr)
-        return 2
-    if a.plot:
-        plot(res, a.plot)
-    print(json.dumps(res.summary()))
-    return 0 if res.outcome == "done" else 3
-
-
-if __name__ == "__main__":
-    _exit_now(main())

@@ -1,16 +1,18 @@
-"""The twin's side camera: TinyRenderer images and the matching world -> pixel projection.
+"""The twin's renderer (what the twin's side camera sees): TinyRenderer images and the matching
+world -> pixel projection. (The camera NODE, which turns images into measurements, is
+``wbrd_vision.camera_node``.)
 
 No rclpy, so the vision tests can render twin frames directly::
 
-    from wbrd_sim.camera import render_pose
+    from wbrd_sim.renderer import render_pose
     image, marker_px = render_pose([-0.7, 0, 1.4, 0, -0.7], width=640, height=480)
 
 Camera parameters come from ``config/sim.yaml`` ``camera:`` (side view from -y, optical axis
 perpendicular to the robot's plane, image x = world +x, image y = down). Pixel coordinates
 follow the numpy convention: the centre of pixel ``image[r, c]`` is ``(u, v) = (c, r)``, so
-the centroid of a mask's pixel indices is directly comparable to :meth:`Camera.project`.
+the centroid of a mask's pixel indices is directly comparable to :meth:`Renderer.project`.
 
-``camera.follow: dolly`` puts the camera on a rail along world x: :meth:`Camera.follow`
+``camera.follow: dolly`` puts the camera on a rail along world x: :meth:`Renderer.follow`
 (called by the twin before each render) moves eye and target by how far the middle of the
 chain has moved along x since the first frame, so the robot keeps its first-frame framing over
 any number of gait cycles. The distance to the robot's plane, hence the image scale, does not
@@ -30,7 +32,7 @@ in full.
 
 Robot-only ROI (speed, issue 11): rasterising the floor slab is ~60 % of an ROI render (its
 clipped triangles each cover the whole box), and the background already holds it. So when
-:meth:`Camera.render` is given the plant (``source``: ``cid``, ``body``, ``joints``, ``urdf``)
+:meth:`Renderer.render` is given the plant (``source``: ``cid``, ``body``, ``joints``, ``urdf``)
 and the robot is the only moving body, the box is rendered in a private *mirror* client that
 holds the same URDF alone (its base pose and joint angles copied from the plant each frame:
 the same link transforms) and composited over the background with TinyRenderer's own depth
@@ -46,7 +48,7 @@ std at 320x240, 0.4-0.6 deg of joint angle). Every render is then made at S x th
 height (the background, its depth and the ROI too; the robot-only composite is made on that
 raster) and each S x S block is averaged (rounded), as a camera's pixel integrates the light
 over its area. The raster's window is moved by (S - 1) / 2 raster pixels so that a block's
-mean sample is the output pixel's centre: :meth:`Camera.project` holds unchanged (tested).
+mean sample is the output pixel's centre: :meth:`Renderer.project` holds unchanged (tested).
 """
 
 from __future__ import annotations
@@ -62,7 +64,7 @@ from .params import load_sim_params
 from .sim_schema import sim_config
 
 
-class Camera:
+class Renderer:
     """A pinhole camera as pybullet's view/projection matrices (OpenGL convention)."""
 
     def __init__(self, params: Mapping[str, Any], width: Optional[int] = None, height: Optional[int] = None):
@@ -470,5 +472,5 @@ def render_pose(
 
 def _render(plant, q, width, height, base_xyz, pitch):
     plant.set_pose(q, base_xyz=base_xyz, pitch=pitch)
-    cam = Camera(plant.params, width, height)
+    cam = Renderer(plant.params, width, height)
     return cam.render(plant.cid), cam.project(plant.marker_points())

@@ -1,5 +1,5 @@
 """wbrd_tune: controller gain tuning with Optuna over a scenario set, with the in-process
-runner (wbrd_sim.inprocess) as the evaluator.
+runner (wbrd_lab.inprocess) as the evaluator. The command: ``wbrd_lab.tune_cli``.
 
 * Objective (minimised): mean over the scenario set of RMS ||Delta|| (rad) plus
   ``energy_weight`` x mean energy (integral of u^2 dt, counts^2 s) / 1e6. Constraint: no
@@ -26,15 +26,18 @@ scenario name/path of config/scenarios.
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
 from wbrd_common import config as cfg
+from wbrd_control.controller import WbrdController
+
+from .inprocess import controller_params, run
+
+# optuna is imported inside the functions that use it: an optional dependency (the tuner's
+# only), so the scenario set and the evaluator import and run without it
 
 SPACES = ("hadrc", "pd", "pid")
 PENALTY = 1.0  # rad added per failed scenario
@@ -106,8 +109,6 @@ def evaluate(
 ) -> Dict[str, Any]:
     """Run the set; {objective, rms, energy, failures, runs}. A certificate rejection is
     one failure per scenario (nothing is run)."""
-    from wbrd_sim.inprocess import run
-
     runs, fails = [], 0
     try:
         for label, scen, over in scenarios:
@@ -177,9 +178,6 @@ def best_feasible(st):
 
 def write_best(st, controller: str, path: Path, control_files: Sequence[str] = ()) -> Dict[str, Any]:
     """The best feasible trial as a wbrd_controller params file, certificate checked first."""
-    from wbrd_control.controller import WbrdController
-    from wbrd_sim.inprocess import controller_params
-
     t = best_feasible(st)
     if t is None:
         raise cfg.ConfigError("no feasible trial in the study: nothing written")
@@ -205,70 +203,3 @@ def write_best(st, controller: str, path: Path, control_files: Sequence[str] = (
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
     return {"trial": t.number, "value": t.value, "params": t.params, "file": str(path)}
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="wbrd_tune", description=__doc__.splitlines()[0])
-    ap.add_argument("--controller", choices=SPACES, default="hadrc")
-    ap.add_argument("--study", default=None, help="study name (default: tune_<controller>)")
-    ap.add_argument(
-        "--storage",
-        default=None,
-        help="journal:PATH (default tuning/<study>.journal), sqlite:///PATH or a PostgreSQL URL",
-    )
-    ap.add_argument("--trials", type=int, default=20, help="trials this worker runs (0: only --write-best)")
-    ap.add_argument(
-        "--scenarios",
-        default="nominal,random:2000-2003",
-        help="tuning set (the Monte-Carlo benchmark's plants are seeds 1000.., held out)",
-    )
-    ap.add_argument("--cycles", type=int, default=1)
-    ap.add_argument("--measurement", choices=("image", "joint_states"), default="image")
-    ap.add_argument("--energy-weight", type=float, default=0.1, help="rad per 1e6 counts^2 s of energy")
-    ap.add_argument("--params-file", action="append", default=[], help="base controller params file")
-    ap.add_argument("--sampler-seed", type=int, default=None)
-    ap.add_argument("--write-best", type=Path, default=None, help="params file for the best feasible trial")
-    a = ap.parse_args(argv)
-    study = a.study or f"tune_{a.controller}"
-    storage = a.storage or f"journal:tuning/{study}.journal"
-    try:
-        import optuna
-
-        optuna.logging.set_verbosity(optuna.logging.WARNING)
-        scenarios = scenario_set(a.scenarios)
-        st = open_study(study, storage, a.controller, a.sampler_seed)
-
-        def objective(trial):
-            ch = suggest(trial, a.controller)
-            res = evaluate(
-                a.controller, ch, scenarios, a.cycles, a.measurement, a.energy_weight, a.params_file
-            )
-            for k in ("rms", "energy", "failures"):
-                trial.set_user_attr(k, res[k])
-            trial.set_constraint("failures", float(res["failures"]))  # feasible when <= 0
-            if "error" in res:
-                trial.set_user_attr("error", res["error"])
-            print(
-                f"[wbrd_tune] {study} trial {trial.number}: objective {res['objective']:.5f} rms "
-                f"{res['rms']:.5f} energy {res['energy']:.4g} failures {res['failures']} {trial.params}",
-                file=sys.stderr,
-            )
-            return res["objective"]
-
-        if a.trials > 0:
-            st.optimize(objective, n_trials=a.trials)
-        out: Dict[str, Any] = {"study": study, "storage": storage, "trials": len(st.trials)}
-        best = best_feasible(st)
-        if best is not None:
-            out.update(best_value=best.value, best_params=best.params, best_trial=best.number)
-        if a.write_best:
-            out["written"] = write_best(st, a.controller, a.write_best, a.params_file)
-    except cfg.ConfigError as exc:
-        print(f"wbrd_tune: {exc}", file=sys.stderr)
-        return 2
-    print(json.dumps(out))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,14 +1,14 @@
-"""``wbrd_redrive BAG --params FILE``: what another gain set (or another controller) would have
+"""``wbrd_redrive BAG --params FILE`` (the command: ``wbrd_lab.redrive_cli``): what another gain set (or another controller) would have
 commanded on a recorded run. Pure (no rclpy): the bag is decoded and written with the bags'
 own ros2msg schemas.
 
 The measurements of the recorded run (``joint_states``, and ``board/state`` for the cups, where the twin
 recorded it) are fed, in the order the recorder received them, into the controller core
-(``wbrd_control.controller.WbrdController``, built from the parameters the run's controller
-had — stored in the bag by the recorder — with ``--params`` files and ``--controller`` laid
-over them), exactly as the controller node does: ``step(t = measurement stamp, y, contact =
-the last contact received before that measurement, steady = receive time)``, the gait
-started on the first valid measurement when ``auto_start`` was set. Only the measurements
+through the controller node's own loop (``wbrd_control.loop.ControllerLoop`` around a
+``WbrdController`` built from the parameters the run's controller had — stored in the bag by
+the recorder — with ``--params`` files and ``--controller`` laid over them), fed what the
+node was fed: ``tick(t = measurement stamp, y, the last sealed flags and alarms received
+before that measurement, steady = receive time)``. Only the measurements
 the recorded controller answered are fed (those with a recorded, enabled ``actuation`` of the
 same stamp logged after them): a measurement the controller never received (e.g. published before
 its subscription had matched at start-up) would otherwise shift the whole run; their number
@@ -32,8 +32,6 @@ histories stay close.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,13 +39,21 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import yaml
+from mcap.reader import make_reader
+from mcap_ros2._dynamic import serialize_dynamic
+from mcap_ros2.decoder import DecoderFactory
+from mcap_ros2.reader import read_ros2_messages
 
-from .bag_reader import custom_data, mcap_files, node_parameters
-from .bag_writer import BagWriter, qos_yaml
-from .schema import message_definition
+from wbrd_bag.bag_reader import custom_data, mcap_files, node_parameters
+from wbrd_bag.bag_writer import BagWriter, qos_yaml
+from wbrd_bag.schema import message_definition
+from wbrd_common import config as cfg
+from wbrd_common.config import RobotConfig
+from wbrd_control.controller import WbrdController
+from wbrd_control.loop import ControllerLoop
+from wbrd_control.params import from_mapping, with_missing_keys
 
 JOINTS = tuple(f"joint_{i}" for i in range(1, 6))
-DUTY_MAX = 255
 RENAMED = ("actuation", "reference", "estimate", "mode")
 
 
@@ -63,12 +69,8 @@ def controller_params(
 ) -> Dict[str, Any]:
     """The controller's nested parameters: as recorded in the bag (else config/), then each
     params file's ``/**`` and ``/**/wbrd_controller`` sections, then ``controller``."""
-    from wbrd_common import config as cfg
-
     rec = node_parameters(bag, "wbrd_controller")
     if rec is not None:
-        from wbrd_control.params import with_missing_keys
-
         params, filled = with_missing_keys(next(iter(rec.values()))["ros__parameters"])
         if filled:
             print(
@@ -141,8 +143,6 @@ class _Encoders:
         self._enc: Dict[str, Any] = {}
 
     def encode(self, type_name: str, msg: dict) -> bytes:
-        from mcap_ros2._dynamic import serialize_dynamic
-
         if type_name not in self._enc:
             self._enc[type_name] = serialize_dynamic(type_name, message_definition(type_name))[type_name]
         return self._enc[type_name](msg)
@@ -163,17 +163,9 @@ def redrive(
     bag: Path, out: Path, params: Dict[str, Any], ns: str = "/wbrd", label: str = ""
 ) -> RedriveResult:
     """Re-drive ``bag`` into a new bag folder ``out`` (see the module docstring)."""
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
-
-    from wbrd_common.config import RobotConfig
-    from wbrd_control.controller import WbrdController
-    from wbrd_control.params import from_mapping
-
     typed = from_mapping(params, f"controller parameters of {bag}")
     core = WbrdController(typed, RobotConfig.from_params(params))
-    auto_start = bool(typed.auto_start)
-    started = False
+    loop = ControllerLoop(core, auto_start=bool(typed.auto_start), exit_when_done=False)
     enc = _Encoders()
     res = RedriveResult(controller=str(getattr(typed.controller, "value", typed.controller)))
     recorded: Dict[float, np.ndarray] = {}
@@ -194,8 +186,8 @@ def redrive(
         return full
 
     answered = _answered(bag, ns)
-    contact: Optional[List[float]] = None
     sealed: Optional[Tuple[bool, bool]] = None
+    alarm = ""
     last_mode = None
     for path in mcap_files(bag):
         with open(path, "rb") as fh:
@@ -217,7 +209,8 @@ def redrive(
                 if name == "board/state":
                     # the controller node's view of the cups: the board's sealed flags
                     sealed = (bool(ros.rear_sealed), bool(ros.front_sealed))
-                    contact = [float(sealed[0]), float(sealed[1])]
+                    flags = ("watchdog", "watchdog"), ("e-stop", "estop"), ("fault", "fault")
+                    alarm = ", ".join(n for n, f in flags if getattr(ros, f, False))  # (older bags: absent)
                     continue
                 if name != "joint_states":
                     continue
@@ -231,20 +224,20 @@ def redrive(
                 ):
                     res.skipped += 1  # the recorded controller never saw it (lost before matching)
                     continue
-                if auto_start and not started and np.all(np.isfinite(y)):
-                    started = core.start_gait() is None
-                if sealed is not None:
-                    core.sup.check_anchor(t, sealed)  # as the controller node does
-                step = core.step(t, y, contact, steady=msg.log_time * 1e-9)
-                duty = np.clip(np.rint(step.duty), -DUTY_MAX, DUTY_MAX)
+                tick = loop.tick(t, y, sealed, alarm, steady=msg.log_time * 1e-9)
+                if tick.step is None:  # the step failed: the loop's safe stop (as the node answers)
+                    step_mode, reference, estimate = tick.mode, None, None
+                else:
+                    step_mode, reference, estimate = tick.step.mode, tick.step.reference, tick.step.estimate
+                duty = tick.duty
                 new[round(t, 6)] = duty
                 res.ticks += 1
                 lt = msg.log_time + 1  # just after the measurement, as the controller answers
                 act = {
                     "header": ros_header(t),
                     "duty": [int(d) for d in duty],
-                    "rear_pump": bool(step.pumps[0]),
-                    "front_pump": bool(step.pumps[1]),
+                    "rear_pump": bool(tick.pumps[0]),
+                    "front_pump": bool(tick.pumps[1]),
                     "enable": True,
                 }
                 w.write(
@@ -252,25 +245,26 @@ def redrive(
                     enc.encode("wbrd_interfaces/msg/Actuation", act),
                     lt,
                 )
-                x, xb, h = step.reference
-                w.write(
-                    topic("reference", "sensor_msgs/msg/JointState"),
-                    enc.encode("sensor_msgs/msg/JointState", _joint_state(t, x, xb, h)),
-                    lt,
-                )
-                xa, xhb, rho = step.estimate
-                w.write(
-                    topic("estimate", "sensor_msgs/msg/JointState"),
-                    enc.encode("sensor_msgs/msg/JointState", _joint_state(t, xa, xhb, rho)),
-                    lt,
-                )
-                if step.mode != last_mode:
+                if reference is not None and estimate is not None:
+                    x, xb, h = reference
                     w.write(
-                        topic("mode", "std_msgs/msg/String", qos_yaml("reliable", "transient_local", 1)),
-                        enc.encode("std_msgs/msg/String", {"data": step.mode}),
+                        topic("reference", "sensor_msgs/msg/JointState"),
+                        enc.encode("sensor_msgs/msg/JointState", _joint_state(t, x, xb, h)),
                         lt,
                     )
-                    last_mode = step.mode
+                    xa, xhb, rho = estimate
+                    w.write(
+                        topic("estimate", "sensor_msgs/msg/JointState"),
+                        enc.encode("sensor_msgs/msg/JointState", _joint_state(t, xa, xhb, rho)),
+                        lt,
+                    )
+                if step_mode != last_mode:
+                    w.write(
+                        topic("mode", "std_msgs/msg/String", qos_yaml("reliable", "transient_local", 1)),
+                        enc.encode("std_msgs/msg/String", {"data": step_mode}),
+                        lt,
+                    )
+                    last_mode = step_mode
     # the difference, once both sides are known (the recorded actuation follows its measurement)
     for t in sorted(new):
         if t in recorded:
@@ -296,8 +290,6 @@ def _answered(bag: Path, ns: str) -> Optional[Dict[float, List[int]]]:
     """Recorded answers by stamp -> their log times (None: the bag has no actuation). Only
     enabled actuations answer a measurement; a disabled one carries pumps only (start-up,
     service replies) and is stamped with the time it was sent."""
-    from mcap_ros2.reader import read_ros2_messages
-
     out: Dict[float, List[int]] = {}
     for path in mcap_files(bag):
         for m in read_ros2_messages(str(path), topics=[f"{ns}/actuation"]):
@@ -308,40 +300,3 @@ def _answered(bag: Path, ns: str) -> Optional[Dict[float, List[int]]]:
 
 def ros_header(t: float) -> dict:
     return {"stamp": _stamp_dict(t), "frame_id": ""}
-
-
-def main(argv: Optional[Sequence[str]] = None) -> int:
-    ap = argparse.ArgumentParser(prog="wbrd_redrive", description=__doc__.splitlines()[0].strip("`"))
-    ap.add_argument("bag", type=Path, help="recorded bag folder (twin or hardware)")
-    ap.add_argument(
-        "--params",
-        type=Path,
-        action="append",
-        default=[],
-        help="params file laid over the recorded controller parameters (repeatable)",
-    )
-    ap.add_argument("--controller", choices=("hadrc", "pd", "pid"), help="another control law")
-    ap.add_argument("--out", type=Path, help="new bag folder (default: <bag>_redrive_<controller>)")
-    a = ap.parse_args(argv)
-    if not a.bag.exists():
-        print(f"wbrd_redrive: no such bag: {a.bag}", file=sys.stderr)
-        return 2
-    for f in a.params:
-        if not f.is_file():
-            print(f"wbrd_redrive: no such params file: {f}", file=sys.stderr)
-            return 2
-    try:
-        params = controller_params(a.bag, a.params, a.controller)
-        out = a.out or a.bag.with_name(f"{a.bag.name}_redrive_{params.get('controller', 'x')}")
-        res = redrive(a.bag, out, params, label=" ".join(str(f) for f in a.params))
-    except (OSError, ValueError, KeyError) as exc:
-        print(f"wbrd_redrive: {exc}", file=sys.stderr)
-        return 1
-    s = res.summary()
-    s["bag"] = str(out)
-    print(json.dumps(s))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
