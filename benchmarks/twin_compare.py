@@ -77,14 +77,14 @@ def main(argv=None) -> int:
                 plot(run, Path(tmp) / f"{ctrl}.png")
                 a.out.mkdir(parents=True, exist_ok=True)
                 shutil.copy(Path(tmp) / f"{ctrl}.png", a.out / f"{ctrl}.png")
-    from wbrd_lab.inprocess import run
+    from wbrd_lab.inprocess import run as run_inprocess
 
     for ctrl in ("hadrc", "pd", "pid"):
-        r = run(ctrl, a.cycles, measurement="image")
-        out[f"rms_inprocess_{ctrl}"] = r.rms
-        out[f"energy_inprocess_{ctrl}"] = r.energy
+        ip = run_inprocess(ctrl, a.cycles, measurement="image")
+        out[f"rms_inprocess_{ctrl}"] = ip.rms
+        out[f"energy_inprocess_{ctrl}"] = ip.energy
         print(
-            f"[twin_compare] {ctrl} in-process: {r.outcome} rms={r.rms:.4f} rad energy={r.energy:.3g}",
+            f"[twin_compare] {ctrl} in-process: {ip.outcome} rms={ip.rms:.4f} rad energy={ip.energy:.3g}",
             file=sys.stderr,
         )
     ranked = lambda key: sorted(("hadrc", "pd", "pid"), key=lambda c: out[f"{key}{c}"])  # noqa: E731
