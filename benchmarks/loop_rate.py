@@ -156,8 +156,8 @@ def _clock_sec(cdr: bytes) -> float:
 
 def graph(rate: float, timeout: float, deadline: bool) -> dict:
     period = 1.0 / rate
-    with tempfile.TemporaryDirectory(prefix="wbrd_loop_rate_") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="wbrd_loop_rate_") as tmpdir:
+        tmp = Path(tmpdir)
         params = tmp / "rate.yaml"
         params.write_text(_rate_yaml(period, deadline))
         bags, logs = tmp / "bags", tmp / "logs"

@@ -127,7 +127,8 @@ def bag_info(bag: Path) -> dict:
     """Topics with types and counts, time span, files and custom data (what ``ros2 bag info`` shows)."""
     counts: Dict[str, int] = {}
     types: Dict[str, str] = {}
-    t0, t1 = None, None
+    t0: Optional[int] = None
+    t1: Optional[int] = None
     for m in read_messages(bag):
         counts[m.topic] = counts.get(m.topic, 0) + 1
         types[m.topic] = m.type
@@ -137,7 +138,7 @@ def bag_info(bag: Path) -> dict:
         "bag": str(bag),
         "files": [p.name for p in mcap_files(bag)],
         "message_count": sum(counts.values()),
-        "duration_s": (t1 - t0) * 1e-9 if t0 is not None else 0.0,
+        "duration_s": (t1 - t0) * 1e-9 if t0 is not None and t1 is not None else 0.0,
         "topics": {t: {"type": types[t], "count": c} for t, c in sorted(counts.items())},
         "custom_data": custom_data(bag),
     }
