@@ -16,8 +16,8 @@ from wbrd_common import config as cfg
 from wbrd_common import contract
 from wbrd_common import typed_config as tc
 from wbrd_common.robot_params import RobotParams
-from wbrd_sim.sim_schema import SimParams, sim_config
-from wbrd_vision.vision_schema import VisionParams
+from wbrd_sim.params import SimParams, sim_config
+from wbrd_vision.params import VisionParams
 
 SCHEMAS = {
     "wbrd_sim": SimParams,

@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 from wbrd_sim.measure import render_frame
-from wbrd_sim.params import load_sim_params
+from wbrd_sim.params import load_sim_params, parse_pulses
 from wbrd_sim.plant import Plant
 from wbrd_sim.renderer import Renderer
-from wbrd_sim.sim_schema import parse_pulses
 
 
 def _plant(errors=None, random=None):

@@ -72,7 +72,7 @@ def test_circle_intersection_and_rebuild_prior(cfg):
     assert chain.rebuild_joint(hidden, 2, 500.0, cfg, 0.001, 0.1, 1, None)[0] is None
     # a prior that cannot tell the branches apart: a wide posterior
     _, _, sig = chain.rebuild_joint(hidden, 2, 500.0, cfg, 0.001, 0.1, 1, (0.0, np.radians(60.0) ** 2))
-    assert 3 * np.degrees(sig) > cfg.chain["rebuild_max_err_deg"]
+    assert 3 * np.degrees(sig) > cfg.chain.rebuild_max_err_deg
     # nearly straight: the intersection is ill-posed, the prior carries the angle
     st = chain_points(np.radians([0.0, 2.0, 0.0, 0.0, 0.0]), (100, 300), 0.0, 500.0)
     st[2] = np.nan
@@ -91,7 +91,7 @@ def test_joint_filter_follows_a_constant_rate(cfg):
         f.predict()
     mu, var = f.prior(0)
     assert abs(np.degrees(mu) - (10.0 - 2.0 * 9)) < 0.5 and np.degrees(np.sqrt(var)) > 0.3
-    for _ in range(int(cfg.chain["rebuild_max_age"])):
+    for _ in range(int(cfg.chain.rebuild_max_age)):
         f.predict()
     assert f.prior(0) is None  # forgotten
 

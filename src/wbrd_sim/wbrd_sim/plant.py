@@ -51,8 +51,8 @@ from wbrd_common.config import RobotConfig, merge
 from wbrd_common.urdf import base_height, make_urdf
 
 from .motor import MotorBank, MotorErrors
+from .params import parse_pulses, sim_config
 from .randomise import draw_errors
-from .sim_schema import parse_pulses, sim_config
 
 REAR, FRONT = contract.PUMP_REAR, contract.PUMP_FRONT
 

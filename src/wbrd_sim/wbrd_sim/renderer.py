@@ -60,8 +60,7 @@ from typing import Any, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import pybullet as pb
 
-from .params import load_sim_params
-from .sim_schema import sim_config
+from .params import load_sim_params, sim_config
 
 
 class Renderer:

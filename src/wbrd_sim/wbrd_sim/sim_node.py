@@ -51,10 +51,9 @@ from wbrd_common import contract
 from wbrd_common import ros as wros
 
 from .measure import camera_noise_rad, joint_noise_rad, render_frame
-from .params import merge, resolve_scenario
+from .params import SimParams, merge, resolve_scenario
 from .plant import Plant
 from .renderer import Renderer
-from .sim_schema import SimParams
 from .twin_board import TwinBoard
 
 NODE = "wbrd_sim"

@@ -36,9 +36,8 @@ from wbrd_common.config import ConfigError, load_param_file, merge
 
 from .hint import ReferenceHint
 from .literal import literal_angles
-from .params import NODE_NAME, VisionConfig, vision_config
+from .params import NODE_NAME, VisionConfig, VisionMethod, VisionParams, vision_config
 from .pipeline import MarkerPipeline
-from .vision_schema import VisionMethod, VisionParams
 
 # the Image conversions live in wbrd_common.ros (the twin uses them too)
 image_to_rgb = wros.image_to_rgb

@@ -141,7 +141,7 @@ def fit_chain(
     order = np.argsort(colour, kind="stable")  # candidates grouped by colour
     counts = tuple(int(x) for x in np.bincount(colour, minlength=n_colours)[:n_colours])
     pts = np.asarray(xy, float).reshape(-1, 2)[order]
-    lam = cfg.chain["missing_penalty"]
+    lam = cfg.chain.missing_penalty
     best = None
     # tiers by number of hidden markers: cost >= missing_penalty * hidden, so once a tier has
     # a fit cheaper than the next tier's floor, no later tier can win
@@ -191,13 +191,11 @@ def _score(
         if scale_prior is not None:
             s[sum_l == 0] = scale_prior
         e = dist0 / (s[:, None] * L) - present
-        cost = (e * e).sum(axis=1) * (1.0 / ch["length_sigma"] ** 2) + ch["missing_penalty"] * (glob < 0).sum(
-            axis=1
-        )
-        bad = (np.abs(e) > ch["length_tol"]).any(axis=1) | ~(s > 0)
+        cost = (e * e).sum(axis=1) * (1.0 / ch.length_sigma**2) + ch.missing_penalty * (glob < 0).sum(axis=1)
+        bad = (np.abs(e) > ch.length_tol).any(axis=1) | ~(s > 0)
         if scale_prior is not None:
             ls = np.log(s / scale_prior)
-            cost += (ls / ch["scale_prior_sigma"]) ** 2
+            cost += (ls / ch.scale_prior_sigma) ** 2
             bad |= np.abs(ls) > np.log(2.5)
     cost[bad] = np.inf
     best = np.argsort(cost, kind="stable")[:32] if len(cost) > 1 else np.zeros(1, int)
@@ -205,9 +203,9 @@ def _score(
     for h in best:
         if not np.isfinite(cost[h]):
             break
-        if fit is not None and cost[h] > fit.cost + ch["ambiguity_margin"]:
+        if fit is not None and cost[h] > fit.cost + ch.ambiguity_margin:
             break
-        if _gaps_fit(pts[h], s[h], L, ch["length_tol"]):
+        if _gaps_fit(pts[h], s[h], L, ch.length_tol):
             res = np.where(present[h], e[h], np.nan)
             if fit is None:
                 fit = ChainFit(
@@ -264,10 +262,10 @@ class JointFilter:
 
     def __init__(self, cfg: VisionConfig):
         ch = cfg.chain
-        q = np.radians(float(ch["rebuild_accel_deg"]))
+        q = np.radians(float(ch.rebuild_accel_deg))
         self.Q = q * q * np.array([[0.25, 0.5], [0.5, 1.0]])
-        self.rate_var = np.radians(float(ch["rebuild_rate_deg"])) ** 2
-        self.max_age = int(ch["rebuild_max_age"])
+        self.rate_var = np.radians(float(ch.rebuild_rate_deg)) ** 2
+        self.max_age = int(ch.rebuild_max_age)
         self.reset()
 
     def reset(self) -> None:
@@ -375,7 +373,7 @@ def in_straight_zone(
     r0, r1 = scale * L[k - 1], scale * L[k]
     d = float(np.hypot(*(np.asarray(points[k + 1], float) - np.asarray(points[k - 1], float))))
     sd = math.sqrt(_chord_var(r0, r1, rel_scale_sigma, centroid_sigma))
-    return r0 + r1 - d < float(cfg.chain["rebuild_zero_sigma"]) * sd
+    return r0 + r1 - d < float(cfg.chain.rebuild_zero_sigma) * sd
 
 
 def rebuild_joint(

@@ -92,7 +92,7 @@ class Segmenter:
             self.lut[h0 : h1 + 1] = i + 1
         self.sv_lo = np.array([0, cfg.s_min, cfg.v_min], np.uint8)
         self.sv_hi = np.array([255, 255, 255], np.uint8)
-        k = int(cfg.blobs["morph_kernel"])
+        k = int(cfg.blobs.morph_kernel)
         self.kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k)) if k > 1 else None
         self.kernel2 = cv2.getStructuringElement(cv2.MORPH_RECT, (2 * k - 1, 2 * k - 1)) if k > 1 else None
         self.cal_gains = np.asarray(cfg.calibration.white_balance, float)
@@ -136,12 +136,12 @@ class Segmenter:
 
     # ------------------------------------------------------------------ sizes
     def expected_diameter(self, width: int) -> float:
-        return float(self.cfg.blobs["expected_diameter_frac"]) * width
+        return float(self.cfg.blobs.expected_diameter_frac) * width
 
     def factor(self, width: int) -> int:
         """Integer downscale factor for detection."""
         d = self.expected_diameter(width)
-        return max(1, int(d // float(self.cfg.blobs["detect_min_diameter_px"])))
+        return max(1, int(d // float(self.cfg.blobs.detect_min_diameter_px)))
 
     def downscale(self, rgb: np.ndarray) -> np.ndarray:
         """The detection image (``factor`` x smaller, area average), kept for ``detect`` of the
@@ -202,14 +202,14 @@ class Segmenter:
         # the clean-up's reach: the same components as over the whole image (opening and
         # closing never leave that box), in a fraction of the time
         bx, by, bw0, bh0 = cv2.boundingRect(ids)  # of the non-zero pixels
-        pad = 2 * int(b["morph_kernel"]) + 1
+        pad = 2 * int(b.morph_kernel) + 1
         ox, oy = max(bx - pad, 0), max(by - pad, 0)
         ex, ey = min(bx + bw0 + pad, ids.shape[1]), min(by + bh0 + pad, ids.shape[0])
         ids = np.ascontiguousarray(ids[oy:ey, ox:ex])
         union = self._clean(cv2.compare(ids, 0, cv2.CMP_GT))
         d_small = self.expected_diameter(w) / sx
         exp_area = np.pi * d_small**2 / 4.0
-        a_min, a_max = b["area_min_factor"] * exp_area, b["area_max_factor"] * exp_area
+        a_min, a_max = b.area_min_factor * exp_area, b.area_max_factor * exp_area
         if ref_area is not None:  # a learnt marker area widens the window around it
             a_min = min(a_min, 0.3 * ref_area / (sx * sy))
             a_max = max(a_max, 3.0 * ref_area / (sx * sy))
@@ -221,7 +221,7 @@ class Segmenter:
         def judge(area, bw, bh):
             if area > a_max:
                 return "too_large"
-            if area < b["fill_min"] * bw * bh or max(bw, bh) > b["aspect_max"] * min(bw, bh):
+            if area < b.fill_min * bw * bh or max(bw, bh) > b.aspect_max * min(bw, bh):
                 return "not_disc"
             return ""
 
@@ -239,7 +239,7 @@ class Segmenter:
             cl = counts.tolist()
             ci = cl.index(max(cl))  # the first of the largest, as argmax
             reason = judge(area, bw, bh)
-            mixed = sum(cl) - cl[ci] > b["ambiguous_frac"] * area
+            mixed = sum(cl) - cl[ci] > b.ambiguous_frac * area
             if reason == "too_large" or mixed:
                 # split by colour inside the box (touching markers, a marker on a coloured patch)
                 for c in np.flatnonzero(counts >= a_lo):
@@ -564,8 +564,8 @@ def reject_by_area(blobs: Sequence[Blob], ref_area: Optional[float], cfg: Vision
         return ref_area
     ref = ref_area if ref_area is not None else float(median([b.area for b in ok]))
     r_px = np.sqrt(ref / np.pi)
-    lo = cfg.blobs["partial_factor"] - min(0.5 / max(r_px, 1.0), 0.4)
-    hi = cfg.blobs["merged_factor"]
+    lo = cfg.blobs.partial_factor - min(0.5 / max(r_px, 1.0), 0.4)
+    hi = cfg.blobs.merged_factor
     for b in ok:
         if b.area > hi * ref:
             b.reason = "merged"
@@ -657,14 +657,14 @@ def fit_partial(seg: Segmenter, rgb: np.ndarray, blobs: Sequence[Blob], ref_area
     if not ref_area:
         return
     radius = float(np.sqrt(ref_area / np.pi))
-    if radius < b["arc_min_radius_px"]:
+    if radius < b.arc_min_radius_px:
         return
     for bl in blobs:
         if bl.reason not in ("", "partial") or not (
-            b["arc_min_area"] * ref_area <= bl.area < b["arc_max_area"] * ref_area
+            b.arc_min_area * ref_area <= bl.area < b.arc_max_area * ref_area
         ):
             continue
-        r = seg.rim(rgb, bl.colour, bl.x, bl.y, radius, b["arc_min_span_deg"])
+        r = seg.rim(rgb, bl.colour, bl.x, bl.y, radius, b.arc_min_span_deg)
         if r is not None and np.hypot(r[0] - bl.x, r[1] - bl.y) <= radius:
             bl.x, bl.y = r
             bl.reason = ""

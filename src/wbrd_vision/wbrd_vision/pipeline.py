@@ -120,7 +120,7 @@ class MarkerPipeline:
         self.seg = Segmenter(cfg)
         pal = cfg.palette
         self.seq = np.array([pal.index(c) for c in cfg.colours])
-        self.tracking = bool(cfg.tracking["enabled"]) if tracking is None else tracking
+        self.tracking = bool(cfg.tracking.enabled) if tracking is None else tracking
         self._per_colour = np.bincount(self.seq, minlength=len(pal)).tolist()  # markers per colour
         self._l_mean = float(np.mean(cfg.link_lengths))
         self._l_min = float(np.min(cfg.link_lengths))
@@ -204,7 +204,7 @@ class MarkerPipeline:
                 and not np.all(m.seen)
                 and (
                     self._incomplete_full == 0
-                    or self.since_full >= int(self.cfg.tracking["reacquire_every"])
+                    or self.since_full >= int(self.cfg.tracking.reacquire_every)
                     or np.any(~m.seen & self._full_seen)
                 )
             ):
@@ -269,7 +269,7 @@ class MarkerPipeline:
         fit_partial(self.seg, rgb, blobs, ref)
         cands = [b for b in blobs if not b.reason]
         # keep the best few per colour (area closest to the reference)
-        extra = int(self.cfg.blobs["max_per_colour_extra"])
+        extra = int(self.cfg.blobs.max_per_colour_extra)
         kept: List[Blob] = []
         for c in range(len(self.cfg.palette)):
             group = [b for b in cands if b.colour == c]
@@ -298,12 +298,12 @@ class MarkerPipeline:
         self.since_full += 1
         h, w = rgb.shape[:2]
         d = self._diameter(w)
-        half = max(4, int(round(self.cfg.tracking["window_factor"] * d)))
+        half = max(4, int(round(self.cfg.tracking.window_factor * d)))
         ref = self.ref_area
         area_range = (0.3 * ref, 3.0 * ref) if ref else None
         blobs: List[Blob] = []
         index = np.full(N_MARKERS, -1)
-        max_age = int(self.cfg.tracking["reacquire_every"])
+        max_age = int(self.cfg.tracking.reacquire_every)
         want = np.flatnonzero((self.age <= max_age) & np.isfinite(self.last_img[:, 0]))
         guess = self.last_img[want] + self.vel[want] * (self.age[want, None] + 1)  # constant velocity
         found = self.seg.refine_many(
@@ -330,7 +330,7 @@ class MarkerPipeline:
     def _resolve(self, fit: ChainFit, xy: np.ndarray) -> Optional[ChainFit]:
         """Several assignments fit equally well: take the one closest to the last known
         marker positions, if that is clear; otherwise none (all joints NaN)."""
-        known = (self.age <= int(self.cfg.tracking["reacquire_every"])) & np.isfinite(self.last_img[:, 0])
+        known = (self.age <= int(self.cfg.tracking.reacquire_every)) & np.isfinite(self.last_img[:, 0])
         options = [(fit.index, fit.points, fit.scale, fit.residuals)] + fit.rivals
         if not np.any(known):
             return None
@@ -355,7 +355,7 @@ class MarkerPipeline:
         h = self._hint
         if h is None or not np.isfinite(h[j]):
             return None
-        return float(h[j]), float(np.radians(self.cfg.chain["hint_sigma_deg"])) ** 2
+        return float(h[j]), float(np.radians(self.cfg.chain.hint_sigma_deg)) ** 2
 
     def _scale_prior(self, ref_area: Optional[float]) -> Optional[float]:
         if self.scale is not None:
@@ -414,16 +414,16 @@ class MarkerPipeline:
                 px = calib_mod.work_units_per_px(cfg.calibration, near)
             lbar = fit.scale * self._l_mean
             rms = float(np.sqrt(np.sum(res**2) / max(res.size - 1, 1))) if res.size >= 2 else 0.0
-            cs = max(rms * lbar / np.sqrt(2.0), cfg.chain["centroid_sigma_px"] * px)
+            cs = max(rms * lbar / np.sqrt(2.0), cfg.chain.centroid_sigma_px * px)
             rel = max(rms, np.sqrt(2.0) * cs / lbar) / np.sqrt(n_links)
         rebuilt_sigma = np.full(5, np.nan)
         prior_used = np.zeros(5, bool)  # joints whose filter already took this frame
-        if cfg.chain["rebuild"] and side is not None:
+        if cfg.chain.rebuild and side is not None:
             area = np.full(N_MARKERS, np.nan)
             area[seen] = [
                 np.inf if cands[i].arc else cands[i].area for i in fit.index[seen]
             ]  # rim fit: unbiased
-            full = area >= cfg.chain["rebuild_neighbour_area"] * (ref or np.nanmedian(area))
+            full = area >= cfg.chain.rebuild_neighbour_area * (ref or np.nanmedian(area))
             for k in range(1, N_MARKERS - 1):
                 if seen[k] or not (seen[k - 1] and seen[k + 1]):
                     continue
@@ -448,7 +448,7 @@ class MarkerPipeline:
                     else:
                         self.joints.restart(j, theta, sigma**2)
                     prior_used[j] = True
-                if p is not None and 3.0 * np.degrees(sigma) <= cfg.chain["rebuild_max_err_deg"]:
+                if p is not None and 3.0 * np.degrees(sigma) <= cfg.chain.rebuild_max_err_deg:
                     work[k] = p
                     rebuilt[k] = True
                     rebuilt_sigma[k - 1] = sigma
