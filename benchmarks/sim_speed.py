@@ -24,7 +24,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=40, help="frames per resolution")
     a = ap.parse_args()
     params = load_sim_params()
-    p = Plant(params)
+    p = Plant.from_params(params)
     # a moving, loaded chain: rear cup holds, front free, a duty that changes every tick
     p.set_pumps([1, 0])
     ticks = int(round(a.seconds / p.robot.control_period))
@@ -41,7 +41,7 @@ def main() -> None:
     p.set_pose(np.deg2rad([-40.0, 0.0, 80.0, 0.0, -40.0]))
     fps = {}
     for w, h in ((320, 240), (640, 480)):
-        cam = Renderer(params, w, h)
+        cam = Renderer.from_params(params, w, h)
         cam.render(p.cid)  # warm-up
         t0 = time.perf_counter()
         for _ in range(a.frames):

@@ -19,7 +19,7 @@ def _plant(errors=None, random=None):
         over["errors"] = errors
     if random:
         over["random"] = random
-    return Plant(load_sim_params(overrides=over))
+    return Plant.from_params(load_sim_params(overrides=over))
 
 
 def test_pulse_spec_parses_and_bad_entries_name_themselves():
@@ -126,7 +126,7 @@ def test_pinned_factors_keep_the_full_plants_values_and_nominal_elsewhere():
 def test_camera_noise_moves_the_drawn_chain_and_restores_the_plant():
     p = _plant()
     try:
-        cam = Renderer(p.params)
+        cam = Renderer(p.cfg.camera)
         q0, qd0, _ = p.joint_state()
         clean = render_frame(p, cam, np.random.default_rng(0), 0.0)
         noisy = render_frame(p, cam, np.random.default_rng(0), math.radians(2.0))

@@ -21,7 +21,7 @@ def default_arch():
 
 @pytest.mark.parametrize("scenario", [None, "model_errors", "gearbox", "disturbances"])
 def test_three_cycles_advance_and_motor_sizing(scenario):
-    p = Plant(load_sim_params(scenario))
+    p = Plant.from_params(load_sim_params(scenario))
     try:
         g = GaitPD(p, default_arch())
         per_cycle = []

@@ -22,7 +22,7 @@ def params():
 
 @pytest.fixture
 def plant(params):
-    p = Plant(params)
+    p = Plant.from_params(params)
     yield p
     p.close()
 
@@ -99,7 +99,7 @@ def test_held_end_drift_under_cantilever_load(plant):
 
 
 def test_sign_convention_positive_duty_raises_angle(params):
-    p = Plant(params)
+    p = Plant.from_params(params)
     try:
         for k in range(5):
             for s in (1.0, -1.0):
@@ -147,7 +147,7 @@ def test_ground_truth_and_urdf_agree_with_contract(plant):
 
 
 def _joint_speed(params, duty_k, steps=300):
-    p = Plant(params)
+    p = Plant.from_params(params)
     try:
         p.set_pumps([0, 0])
         duty = np.zeros(5)
@@ -172,7 +172,7 @@ def test_scenario_double_friction_slows_joint(coulomb):
 
 
 def test_scenario_model_errors_change_masses_and_lengths():
-    p = Plant(load_sim_params("model_errors"))
+    p = Plant.from_params(load_sim_params("model_errors"))
     try:
         r = p.robot
         assert p.weight == pytest.approx(9.81 * float(np.sum(r.link_masses * p.mass_scale)))
@@ -189,7 +189,7 @@ def test_scenario_model_errors_change_masses_and_lengths():
 
 
 def _run_disturbed(seed, ticks=60):
-    p = Plant(load_sim_params("disturbances"), seed=seed)
+    p = Plant.from_params(load_sim_params("disturbances"), seed=seed)
     try:
         p.set_pumps([1, 0])
         out = []
@@ -214,8 +214,8 @@ def test_torque_pulse_moves_joint():
         "plant": {"gravity": 0.0},
         "errors": {"pulse_time": 0.1, "pulse_joint": 2, "pulse_value": 1.0, "pulse_duration": 0.2},
     }
-    p = Plant(load_sim_params(overrides=over))
-    q_nopulse = Plant(load_sim_params(overrides={"plant": {"gravity": 0.0}}))
+    p = Plant.from_params(load_sim_params(overrides=over))
+    q_nopulse = Plant.from_params(load_sim_params(overrides={"plant": {"gravity": 0.0}}))
     try:
         for pl in (p, q_nopulse):
             pl.set_pumps([0, 0])
@@ -240,7 +240,7 @@ def test_latency_delays_the_command(plant):
 
 
 def test_seal_loss_scenario_releases_cantilevered_cup():
-    p = Plant(load_sim_params("seal_loss"))
+    p = Plant.from_params(load_sim_params("seal_loss"))
     try:
         p.set_pumps([1, 0])
         L = lift_vector(p.lengths, np.zeros(5), "rear", 0.03)

@@ -89,7 +89,7 @@ def test_supersampling_cuts_the_twins_angle_error():
 
 def test_projection_geometry_matches_the_contract():
     """Image x = world +x, image y down = world -z, square pixels, side view from -y."""
-    cam = Renderer(load_sim_params(), 640, 480)
+    cam = Renderer.from_params(load_sim_params(), 640, 480)
     p = cam.project([[0.0, -0.022, 0.05], [0.1, -0.022, 0.05], [0.0, -0.022, 0.15]])
     dx = p[1] - p[0]
     dz = p[2] - p[0]
@@ -102,9 +102,9 @@ def test_image_noise_is_seeded():
     params = load_sim_params("disturbances")
     from wbrd_sim.plant import Plant
 
-    p = Plant(params)
+    p = Plant.from_params(params)
     try:
-        cam = Renderer(params)
+        cam = Renderer.from_params(params)
         a = cam.render(p.cid, np.random.default_rng(1))
         b = cam.render(p.cid, np.random.default_rng(1))
         c = cam.render(p.cid, None)
@@ -125,10 +125,10 @@ def test_roi_render_is_the_full_render(size, supersample):
     from wbrd_sim.plant import Plant
 
     params = merge(load_sim_params(), {"camera": {"supersample": supersample}})
-    p = Plant(params)
+    p = Plant.from_params(params)
     try:
-        roi = Renderer(params, *size)
-        full = Renderer(merge(params, {"camera": {"roi": False}}), *size)
+        roi = Renderer.from_params(params, *size)
+        full = Renderer.from_params(merge(params, {"camera": {"roi": False}}), *size)
         assert roi.roi and not full.roi
         boxes = []
         for pose in POSES_DEG + [[-70, 30, 85, -40, -60]]:
@@ -160,9 +160,9 @@ def test_robot_only_roi_is_the_full_scene_roi(supersample):
     from wbrd_sim.plant import Plant
 
     params = merge(load_sim_params(), {"camera": {"supersample": supersample}})
-    p = Plant(params)
+    p = Plant.from_params(params)
     try:
-        fast, ref = Renderer(params), Renderer(params)
+        fast, ref = Renderer.from_params(params), Renderer.from_params(params)
         used = []  # per frame: composited robot-only (True) or fell back to the full scene
         robot_only = fast._robot_only
         fast._robot_only = lambda *a: used.append(robot_only(*a)) or used[-1]  # type: ignore[method-assign]

@@ -16,7 +16,7 @@ from wbrd_sim.plant import Plant
 
 @pytest.fixture
 def plant():
-    p = Plant(load_sim_params())
+    p = Plant.from_params(load_sim_params())
     yield p
     p.close()
 
@@ -62,7 +62,7 @@ def test_a_pumped_cup_in_the_air_never_builds_vacuum(plant):
 def test_a_peeled_cup_does_not_reseal_while_the_load_pulls_it_off():
     """seal_loss scenario: the cantilevered chain peels its only cup. Before the vacuum model
     the cup re-sealed on the next millisecond (~220 losses per second); now it stays open."""
-    p = Plant(load_sim_params("seal_loss"))
+    p = Plant.from_params(load_sim_params("seal_loss"))
     try:
         p.set_pumps([1, 0])
         L = lift_vector(p.lengths, np.zeros(5), "rear", 0.03)

@@ -150,12 +150,12 @@ def run(
     core = WbrdController(p, robot)
     if on_core is not None:
         on_core(core)
-    plant = Plant(params)
+    plant = Plant.from_params(params)
     camera: Optional[Renderer] = None
     try:
         c = plant.cfg
         image = c.measurement == "image"
-        camera = Renderer(params) if image else None
+        camera = Renderer(plant.cfg.camera) if image else None
         vparams = cfg.load_node_params(VISION_NODE)
         pipe = MarkerPipeline(VisionConfig.from_params(vparams)) if image else None
         vnode = vision_config(vparams)

@@ -47,12 +47,12 @@ import numpy as np
 import pybullet as pb
 
 from wbrd_common import contract
-from wbrd_common.config import RobotConfig, merge
+from wbrd_common.config import RobotConfig
 from wbrd_common.urdf import base_height, make_urdf
 
 from .motor import MotorBank, MotorErrors
-from .params import parse_pulses, sim_config
-from .randomise import draw_errors
+from .params import SimParams, parse_pulses, sim_config
+from .randomise import randomised
 
 REAR, FRONT = contract.PUMP_REAR, contract.PUMP_FRONT
 
@@ -60,18 +60,22 @@ REAR, FRONT = contract.PUMP_REAR, contract.PUMP_FRONT
 class Plant:
     """One twin in its own pybullet DIRECT client.
 
-    ``params``: nested parameters (``wbrd_sim.params.load_sim_params()``). ``seed`` overrides
-    ``params['seed']``. After construction the robot lies flat on the floor with the rear
-    tip at x = 0, both pumps holding, t = 0.
+    ``sim``: the typed twin parameters (``wbrd_sim.params.SimParams``), ``robot`` the robot
+    facts; :meth:`from_params` builds both from nested parameters
+    (``wbrd_sim.params.load_sim_params()``, a node's declared parameters). ``seed`` overrides
+    ``sim.seed``. With ``random.enabled`` the errors are drawn from their ranges (Monte
+    Carlo). After construction the robot lies flat on the floor with the rear tip at x = 0,
+    both pumps holding, t = 0.
     """
 
-    def __init__(self, params: Mapping[str, Any], seed: Optional[int] = None):
-        cfg = sim_config(params)
-        if cfg.random.enabled:  # a randomised plant (Monte Carlo): errors drawn from ranges
-            params = merge(params, {"errors": draw_errors(cfg.random, cfg.errors)})
-            cfg = sim_config(params)
-        self.params = params
-        self.robot = RobotConfig.from_params(params)
+    @classmethod
+    def from_params(cls, params: Mapping[str, Any], seed: Optional[int] = None) -> Plant:
+        """The twin of nested parameters (the node boundary: validated here, typed after)."""
+        return cls(sim_config(params), RobotConfig.from_params(params), seed)
+
+    def __init__(self, sim: SimParams, robot: RobotConfig, seed: Optional[int] = None):
+        cfg = randomised(sim) if sim.random.enabled else sim
+        self.robot = robot
         self.cfg = cfg
         self.seed = int(cfg.seed if seed is None else seed)
         self.dt = 1.0 / float(self.robot.physics_rate)

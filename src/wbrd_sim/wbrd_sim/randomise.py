@@ -15,9 +15,15 @@ exactly the value it has in the full random plant of the same seed.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Dict, Iterable
 
 import numpy as np
+
+from wbrd_common.config import merge
+from wbrd_common.typed_config import build, to_dict
+
+from .params import ErrorParams, SimParams
 
 #: factor name -> (``random`` keys it covers, their nominal range)
 FACTORS: Dict[str, Dict[str, list]] = {
@@ -72,3 +78,11 @@ def pinned_ranges(keep: Iterable[str]) -> Dict[str, list]:
         if name not in keep:
             out.update(ranges)
     return out
+
+
+def randomised(sim: SimParams) -> SimParams:
+    """``sim`` with its ``errors`` section drawn from the ``random`` ranges (``draw_errors``),
+    validated as the file's section is."""
+    drawn = merge(to_dict(sim.errors), draw_errors(sim.random, sim.errors))
+    errors = build(ErrorParams, drawn, "wbrd_sim (randomised errors)", prefix="errors.")
+    return dataclasses.replace(sim, errors=errors)

@@ -60,14 +60,21 @@ from typing import Any, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import pybullet as pb
 
-from .params import load_sim_params, sim_config
+from .params import CameraParams, load_sim_params, sim_config
+from .plant import Plant
 
 
 class Renderer:
     """A pinhole camera as pybullet's view/projection matrices (OpenGL convention)."""
 
-    def __init__(self, params: Mapping[str, Any], width: Optional[int] = None, height: Optional[int] = None):
-        cam = sim_config(params).camera
+    @classmethod
+    def from_params(
+        cls, params: Mapping[str, Any], width: Optional[int] = None, height: Optional[int] = None
+    ) -> Renderer:
+        """From nested twin parameters (``camera`` section validated by its schema)."""
+        return cls(sim_config(params).camera, width, height)
+
+    def __init__(self, cam: CameraParams, width: Optional[int] = None, height: Optional[int] = None):
         self.width = int(width if width is not None else cam.width)
         self.height = int(height if height is not None else cam.height)
         if self.width <= 0 or self.height <= 0:
@@ -456,20 +463,18 @@ def render_pose(
     ``params`` default: config/ (load_sim_params()); a plant is cached per process.
     """
     global _POSE_PLANT
-    from .plant import Plant
-
     if params is not None:
-        plant = Plant(params)
+        plant = Plant.from_params(params)
         try:
             return _render(plant, joint_angles, width, height, base_xyz, pitch)
         finally:
             plant.close()
     if _POSE_PLANT is None:
-        _POSE_PLANT = Plant(load_sim_params())
+        _POSE_PLANT = Plant.from_params(load_sim_params())
     return _render(_POSE_PLANT, joint_angles, width, height, base_xyz, pitch)
 
 
 def _render(plant, q, width, height, base_xyz, pitch):
     plant.set_pose(q, base_xyz=base_xyz, pitch=pitch)
-    cam = Renderer(plant.params, width, height)
+    cam = Renderer(plant.cfg.camera, width, height)
     return cam.render(plant.cid), cam.project(plant.marker_points())

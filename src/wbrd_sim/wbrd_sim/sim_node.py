@@ -113,12 +113,12 @@ class SimNode(Node):
 
     # ---------------------------------------------------------------- configuration
     def _configure(self, params: Dict[str, Any]) -> None:
-        plant = Plant(params)
+        plant = Plant.from_params(params)
         old = getattr(self, "plant", None)
         self.plant, self.params = plant, params
         if old is not None:
             old.close()
-        self.renderer = Renderer(params)
+        self.renderer = Renderer(plant.cfg.camera)
         c = plant.cfg
         self.rtf = c.real_time_factor
         self.timeout = c.command_timeout
