@@ -41,6 +41,7 @@ from wbrd_common import lifeline
 from wbrd_common import ros as wros
 from wbrd_common.config import ConfigError
 from wbrd_common.contract import QoSSpec
+from wbrd_interfaces.srv import Seek, SetRate
 
 from .bag_reader import read_messages
 from .params import PlayerParams
@@ -142,8 +143,6 @@ class Player(Node):
             self._clock_cls = Clock
             self._clock_pub = self.create_publisher(Clock, "/clock", wros.qos("/clock"))
         from std_srvs.srv import Trigger
-
-        from wbrd_interfaces.srv import Seek, SetRate
 
         for name, cb in (
             ("pause", self._srv_pause),

@@ -34,7 +34,10 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from wbrd_common import config as cfg
 from wbrd_common import ros as wros
+from wbrd_common.config import ConfigError
+from wbrd_common.contract import QoSSpec
 
 from .bag_writer import BagWriter, qos_yaml
 from .params import RecorderParams
@@ -50,8 +53,6 @@ def record_qos(spec):
     falls behind slows a reliable publisher down (DDS flow control) instead of losing samples."""
     from rclpy.qos import HistoryPolicy
 
-    from wbrd_common.contract import QoSSpec
-
     q = wros.qos_profile(QoSSpec(spec.reliability, spec.durability, max(spec.depth, 1000)))
     q.history = HistoryPolicy.KEEP_ALL
     return q
@@ -59,8 +60,6 @@ def record_qos(spec):
 
 def params_yaml(node: str, values: Dict[str, object]) -> str:
     """A node's flat parameters as a params file body ``/**/<node>: ros__parameters: {...}``."""
-    from wbrd_common import config as cfg
-
     return yaml.safe_dump({f"/**/{node}": {"ros__parameters": cfg.unflatten(values)}}, sort_keys=True)
 
 
@@ -73,8 +72,6 @@ class Recorder(Node):
             self._include = compile_regex("topics", p.topics)
             self._exclude = compile_regex("exclude", p.exclude)
         except ValueError as exc:
-            from wbrd_common.config import ConfigError
-
             raise ConfigError(f"wbrd_recorder: {exc}") from None
         name = p.bag_name or time.strftime(f"wbrd_%Y%m%d_%H%M%S_d{os.environ.get('ROS_DOMAIN_ID', '0')}")
         self.folder = Path(p.output_dir) / name

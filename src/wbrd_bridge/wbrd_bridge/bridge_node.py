@@ -52,6 +52,7 @@ from std_srvs.srv import Trigger
 
 from wbrd_common import ros as wros
 from wbrd_common.contract import N_JOINTS
+from wbrd_interfaces.msg import BoardState
 
 from .link_health import Backoff, HealthConfig, LinkHealth
 from .params import BridgeParams
@@ -300,8 +301,6 @@ class Bridge(LifecycleNode):
             self._diagnostics()
 
     def _publish_board_state(self, t: Telemetry) -> None:
-        from wbrd_interfaces.msg import BoardState
-
         msg = BoardState()
         msg.header.stamp = self.get_clock().now().to_msg()
         stamp = self.sent_stamps.get(t.seq)

@@ -49,6 +49,7 @@ from std_srvs.srv import Trigger
 from wbrd_common import config as cfg
 from wbrd_common import contract
 from wbrd_common import ros as wros
+from wbrd_interfaces.msg import BoardState
 
 from .measure import camera_noise_rad, joint_noise_rad, render_frame
 from .params import SimParams, merge, resolve_scenario
@@ -189,8 +190,6 @@ class SimNode(Node):
 
     def _publish_board_state(self, t: float, duty: np.ndarray) -> None:
         """What the twin (standing in for the board) applies now: board/state."""
-        from wbrd_interfaces.msg import BoardState
-
         msg = BoardState()
         msg.header.stamp = wros.sec_to_stamp(t)
         if self._answer_stamp is not None:

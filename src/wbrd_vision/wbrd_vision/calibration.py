@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 import yaml
 
-from .params import NODE_NAME, Calibration
+from .params import NODE_NAME, Calibration, load_vision_config
 
 
 # ---------------------------------------------------------------------- points
@@ -196,6 +196,4 @@ def write_calibration(path: Path, updates: Mapping[str, Any]) -> Dict[str, Any]:
 
 def read_calibration(path: Path) -> Calibration:
     """The calibration of config/vision.yaml with the file's calibration.* keys merged over it."""
-    from .params import load_vision_config
-
     return load_vision_config(extra_files=[str(path)]).calibration

@@ -28,6 +28,8 @@ from typing import Any, List, Optional
 import cv2
 import numpy as np
 
+from wbrd_common.config import config_dir
+
 from . import calibration as cal
 from .literal import literal_angles
 from .params import VisionConfig, load_vision_config
@@ -147,8 +149,6 @@ def calibrate_main(argv: Optional[List[str]] = None) -> int:
         prog="wbrd_calibrate", description="Camera / plane / zero-offset calibration."
     )
     sub = ap.add_subparsers(dest="cmd", required=True)
-    from wbrd_common.config import config_dir
-
     default_out = str(config_dir() / "vision_calibration.yaml")
     pi = sub.add_parser("intrinsics", help="cv2.calibrateCamera from checkerboard views")
     g = pi.add_mutually_exclusive_group(required=True)
