@@ -56,6 +56,7 @@ def test_every_executable_lands_where_ros2_run_looks(install):
         "wbrd_vision",
         "wbrd_bridge",
         "wbrd_bag",
+        "wbrd_lab",
     }
     n = 0
     for pkg, exes in scripts.items():
