@@ -243,7 +243,7 @@ def run(
 
 def plot(result: RunResult, path) -> None:
     """PNG: angles vs reference, ||Delta||, duties (as wbrd_report's plot of a bag)."""
-    import matplotlib
+    import matplotlib  # (only for --plot: the runs themselves need no plotting library)
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
