@@ -4,7 +4,8 @@
 N seeded random plants (config/sim.yaml ``random``: masses x0.7..1.3 per link, Coulomb and
 viscous friction x0.5..2.5, backlash 0..1.5 deg and dead zone 0..15 counts per joint,
 0..2 torque pulses per phase, camera noise 0.3..0.8 deg), each walked by every controller
-with the in-process runner (wbrd_lab.inprocess: controller core + pybullet twin + renderer +
+with the in-process runner (the job and the figures: wbrd_lab.montecarlo; the run:
+wbrd_lab.inprocess: controller loop + pybullet twin + renderer +
 vision pipeline, lock-stepped as the graph), plus the nominal plant (config as is).
 
 RMS = sqrt(mean ||x - x*||^2) of the twin's ground truth against the reference (rad);
@@ -43,20 +44,7 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
-
-CONTROLLERS = ("hadrc", "pd", "pid")
-
-
-def one(job):
-    from wbrd_lab.inprocess import run
-
-    ctrl, seed, cycles, files, pinned, scenario = job
-    over = {"measurement": "image"}
-    if seed is not None:
-        over.update(seed=seed, random={"enabled": True, "seed": seed, **pinned})
-    r = run(ctrl, cycles, scenario=scenario, sim_overrides=over, control_files=files)
-    return ctrl, seed, r.summary()
+from wbrd_lab.montecarlo import CONTROLLERS, paired, run_job, summarise  # noqa: E402  (installed by scripts/setup.sh)
 
 
 def main(argv=None) -> int:
@@ -98,7 +86,7 @@ def main(argv=None) -> int:
     jobs = [(c, s, a.cycles, tuple(a.params_file), pinned, a.scenario) for s in seeds for c in ctrls]
     runs = []
     with ProcessPoolExecutor(max_workers=max(1, a.jobs)) as ex:
-        for i, (ctrl, seed, s) in enumerate(ex.map(one, jobs), 1):
+        for i, (ctrl, seed, s) in enumerate(ex.map(run_job, jobs), 1):
             runs.append({"controller": ctrl, "plant": "nominal" if seed is None else seed, **s})
             print(
                 f"[montecarlo] {i}/{len(jobs)} {ctrl} plant {runs[-1]['plant']}: {s['outcome']} "
@@ -106,30 +94,12 @@ def main(argv=None) -> int:
                 file=sys.stderr,
             )
     out = {"plants": a.plants, "cycles": a.cycles, "scenario": a.scenario or "", "factors": kept}
-    for c in ctrls:
-        rnd = [r for r in runs if r["controller"] == c and r["plant"] != "nominal"]
-        nom = next(r for r in runs if r["controller"] == c and r["plant"] == "nominal")
-        rms = np.array([r["rms"] for r in rnd])
-        en = np.array([r["energy_integral"] for r in rnd])
-        out[f"rms_{c}"] = float(np.median(rms))
-        out[f"rms_p90_{c}"] = float(np.percentile(rms, 90))
-        out[f"energy_{c}"] = float(np.median(en))
-        out[f"energy_p90_{c}"] = float(np.percentile(en, 90))
-        out[f"failures_{c}"] = int(sum(1 for r in rnd if r["outcome"] != "done" or r["violations"] > 0))
-        out[f"failure_reasons_{c}"] = sorted({r["reason"] for r in rnd if r["outcome"] != "done"})
-        out[f"rms_{c}_nominal"] = nom["rms"]
-        # the error the random factors add, as an independent source (quadrature)
-        out[f"rms_excess_{c}"] = float(np.sqrt(max(out[f"rms_{c}"] ** 2 - nom["rms"] ** 2, 0.0)))
-        out[f"energy_{c}_nominal"] = nom["energy_integral"]
-    if "hadrc" in ctrls:
-        out["rms_hadrc_random_over_nominal"] = out["rms_hadrc"] / out["rms_hadrc_nominal"]
-        for base in ("pd", "pid"):
-            if base in ctrls:
-                out[f"rms_hadrc_over_{base}"] = out["rms_hadrc"] / out[f"rms_{base}"]
-        if "pd" in ctrls:
-            out["energy_hadrc_over_pd"] = out["energy_hadrc"] / out["energy_pd"]
+    summarise(runs, ctrls, out)
     if base_runs is not None:
-        _paired(out, runs, base_runs, ctrls, a.baseline)
+        try:
+            paired(out, runs, base_runs, ctrls, a.baseline, log=lambda m: print(m, file=sys.stderr))
+        except ValueError as exc:
+            raise SystemExit(f"control_montecarlo.py: {exc}") from None
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)
         (a.out / "runs.json").write_text(json.dumps(runs, indent=1))
@@ -155,32 +125,6 @@ def _load_baseline(ap, path: Path, seeds):
             "use the baseline's --first-seed and --plants"
         )
     return runs
-
-
-def _paired(out, runs, base_runs, ctrls, path) -> None:
-    """Per-twin paired change against the baseline (wbrd_lab.paired), per controller the
-    baseline has: keys paired_{rms,energy}_{change,se}_<c>, paired_wins_<c> (RMS), paired_n_<c>."""
-    from wbrd_lab.paired import by_seed, paired_log_change
-
-    for c in ctrls:
-        if not by_seed(base_runs, c):
-            print(f"[montecarlo] baseline {path} has no {c} runs: no paired figures", file=sys.stderr)
-            continue
-        for key, name in (("rms", "rms"), ("energy_integral", "energy")):
-            try:
-                p = paired_log_change(by_seed(base_runs, c, key), by_seed(runs, c, key))
-            except ValueError as exc:
-                raise SystemExit(f"control_montecarlo.py: --baseline {path}: {exc}") from None
-            out[f"paired_{name}_change_{c}"] = p["change"]
-            out[f"paired_{name}_se_{c}"] = p["se"]
-            if name == "rms":
-                out[f"paired_wins_{c}"] = p["wins"]
-                out[f"paired_n_{c}"] = p["n"]
-                print(
-                    f"[montecarlo] {c} against the baseline, per twin: RMS {100 * p['change']:+.1f} % "
-                    f"+- {100 * p['se']:.1f} % (se), lower on {p['wins']}/{p['n']} twins",
-                    file=sys.stderr,
-                )
 
 
 def _plot(runs, path: Path, ctrls=CONTROLLERS) -> None:
