@@ -8,7 +8,7 @@ config/control.yaml. RMS is ||x - x*|| of the twin's ground truth against the re
 at the same stamps, over the recorded run (rad); energy = sum of applied duty squared; a
 run that does not finish its gait (safe stop) is reported in ``failed``.
 
-The same walks also go through the in-process runner (wbrd_sim.inprocess, one process, no
+The same walks also go through the in-process runner (wbrd_lab.inprocess, one process, no
 DDS), whose ranking must agree with the graph's (the graph is the reference).
 
 Prints progress on stderr and one JSON object as the last stdout line:
@@ -77,14 +77,14 @@ def main(argv=None) -> int:
                 plot(run, Path(tmp) / f"{ctrl}.png")
                 a.out.mkdir(parents=True, exist_ok=True)
                 shutil.copy(Path(tmp) / f"{ctrl}.png", a.out / f"{ctrl}.png")
-    from wbrd_sim.inprocess import run
+    from wbrd_lab.inprocess import run as run_inprocess
 
     for ctrl in ("hadrc", "pd", "pid"):
-        r = run(ctrl, a.cycles, measurement="image")
-        out[f"rms_inprocess_{ctrl}"] = r.rms
-        out[f"energy_inprocess_{ctrl}"] = r.energy
+        ip = run_inprocess(ctrl, a.cycles, measurement="image")
+        out[f"rms_inprocess_{ctrl}"] = ip.rms
+        out[f"energy_inprocess_{ctrl}"] = ip.energy
         print(
-            f"[twin_compare] {ctrl} in-process: {r.outcome} rms={r.rms:.4f} rad energy={r.energy:.3g}",
+            f"[twin_compare] {ctrl} in-process: {ip.outcome} rms={ip.rms:.4f} rad energy={ip.energy:.3g}",
             file=sys.stderr,
         )
     ranked = lambda key: sorted(("hadrc", "pd", "pid"), key=lambda c: out[f"{key}{c}"])  # noqa: E731

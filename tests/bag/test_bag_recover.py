@@ -12,12 +12,12 @@ import yaml
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import Stores, get_typestore
+from wbrd_lab.redrive import _Encoders, _joint_state
 
 from graph_util import NodeProcess, executable, node_args, ramp_joint_state, ros_env, run_json, wait_for
 from wbrd_bag.bag_reader import read_messages
 from wbrd_bag.bag_writer import BagWriter, qos_yaml
 from wbrd_bag.recover import is_complete, recover
-from wbrd_bag.redrive import _Encoders, _joint_state
 from wbrd_common import ros as wros
 
 _js = ramp_joint_state  # measurement k: stamp 0.05 k s, every joint at 0.01 k rad

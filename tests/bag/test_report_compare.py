@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 from PIL import Image
+from wbrd_lab.redrive import controller_params, redrive
 
 from graph_util import ROOT, executable, run_json
-from wbrd_bag.redrive import controller_params, redrive
 
 FIXTURE = ROOT / "bags" / "gait_hadrc_1cycle"
 

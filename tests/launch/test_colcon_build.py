@@ -55,6 +55,7 @@ def test_every_executable_lands_where_ros2_run_looks(install):
         "wbrd_bridge",
         "wbrd_bag",
         "wbrd_launch",
+        "wbrd_lab",
     }
     n = 0
     for pkg, exes in scripts.items():

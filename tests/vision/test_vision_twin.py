@@ -1,14 +1,14 @@
 """The twin's rendered images against its ground truth over a whole gait: RMS <= 1 deg at
 320x240, in the contract's sign (issue 5, "Must show" 2).
 
-Two renderers: the twin's own ``wbrd_sim.camera.render_pose`` and pybullet driven directly (tests/vision/twin_render.py: the project's URDF, base
+Two renderers: the twin's own ``wbrd_sim.renderer.render_pose`` and pybullet driven directly (tests/vision/twin_render.py: the project's URDF, base
 on the floor, config/sim.yaml's camera), so the test stands on its own."""
 
 import numpy as np
 import pytest
 
 from twin_render import TwinCamera, gait_poses
-from wbrd_sim import camera
+from wbrd_sim import renderer
 from wbrd_vision.pipeline import MarkerPipeline
 
 
@@ -23,13 +23,13 @@ def test_twin_package_renderer_gait(cfg):
     pipe = MarkerPipeline(cfg)
     errs = []
     for q, _ in gait_poses(24):
-        img, marker_px = camera.render_pose(q, 320, 240)
+        img, marker_px = renderer.render_pose(q, 320, 240)
         m = pipe.process(img)
         assert np.all(np.isfinite(m.angles)) and m.side == 1
         assert np.abs(m.points - marker_px).max() < 0.6  # centroids vs the twin's projection
         errs.append(np.degrees(m.angles - q))
     rms = float(np.sqrt(np.mean(np.square(errs))))
-    print(f"wbrd_sim.camera gait: rms {rms:.3f} deg")
+    print(f"wbrd_sim.renderer gait: rms {rms:.3f} deg")
     assert rms <= 1.0
 
 

@@ -49,12 +49,12 @@ from std_srvs.srv import Trigger
 from wbrd_common import config as cfg
 from wbrd_common import contract
 from wbrd_common import ros as wros
+from wbrd_interfaces.msg import BoardState
 
-from .camera import Camera
 from .measure import camera_noise_rad, joint_noise_rad, render_frame
-from .params import merge, resolve_scenario
+from .params import SimParams, merge, resolve_scenario
 from .plant import Plant
-from .sim_schema import SimParams
+from .renderer import Renderer
 from .twin_board import TwinBoard
 
 NODE = "wbrd_sim"
@@ -114,12 +114,12 @@ class SimNode(Node):
 
     # ---------------------------------------------------------------- configuration
     def _configure(self, params: Dict[str, Any]) -> None:
-        plant = Plant(params)
+        plant = Plant.from_params(params)
         old = getattr(self, "plant", None)
         self.plant, self.params = plant, params
         if old is not None:
             old.close()
-        self.camera = Camera(params)
+        self.renderer = Renderer(plant.cfg.camera)
         c = plant.cfg
         self.rtf = c.real_time_factor
         self.timeout = c.command_timeout
@@ -177,7 +177,7 @@ class SimNode(Node):
         self.pubs["/clock"].publish(Clock(clock=stamp))
         q, qd, tau = self.plant.joint_state()
         if self.measurement == "image":
-            img = render_frame(self.plant, self.camera, self.rng, self.camera_noise)
+            img = render_frame(self.plant, self.renderer, self.rng, self.camera_noise)
             self._meas = ("camera/image_raw", wros.rgb_to_image(img, stamp=stamp, frame_id="wbrd_camera"))
         else:
             meas = q + (self.rng.normal(0.0, self.noise, 5) if self.noise > 0 else 0.0)
@@ -190,8 +190,6 @@ class SimNode(Node):
 
     def _publish_board_state(self, t: float, duty: np.ndarray) -> None:
         """What the twin (standing in for the board) applies now: board/state."""
-        from wbrd_interfaces.msg import BoardState
-
         msg = BoardState()
         msg.header.stamp = wros.sec_to_stamp(t)
         if self._answer_stamp is not None:

@@ -20,6 +20,8 @@ from typing import Any, List, Optional
 
 import numpy as np
 
+from wbrd_common.config import config_dir
+
 from . import calibration as cal
 from .angles_cli import format_degrees
 from .params import load_vision_config
@@ -56,8 +58,6 @@ def main(argv: Optional[List[str]] = None) -> int:
         prog="wbrd_calibrate", description="Camera / plane / zero-offset calibration."
     )
     sub = ap.add_subparsers(dest="cmd", required=True)
-    from wbrd_common.config import config_dir
-
     default_out = str(config_dir() / "vision_calibration.yaml")
     pi = sub.add_parser("intrinsics", help="cv2.calibrateCamera from checkerboard views")
     g = pi.add_mutually_exclusive_group(required=True)
