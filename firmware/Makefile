@@ -3,7 +3,7 @@
 #   make tm4c1294   build/tm4c1294/wbrd_fw.elf + .bin + size report (EK-TM4C1294XL)
 #   make qemu       build/lm3s6965/wbrd_fw.elf (QEMU lm3s6965evb)
 #   make qemu-test  the conformance suite and the bridge's fault tests, each against the Python
-#                   board core and the firmware in QEMU (tests/firmware, tests/test_bridge_faults.py)
+#                   board core and the firmware in QEMU (tests/firmware, tests/bridge/test_bridge_faults.py)
 #   make flash      lm4flash the TM4C1294 image onto an EK-TM4C1294XL (FLASH_DRY_RUN=1: print the command)
 # The board constants come from config/bridge.yaml (section wbrd_board): tools/gen_config.py
 # writes them into $(BUILD)/wbrd_config.h, never committed.
@@ -59,7 +59,7 @@ $(LM3S)/wbrd_fw.elf: $(LM3S_SRC) core/*.h port/cortexm/*.h port/lm3s6965/lm3s696
 	$(CROSS)size $@
 qemu: $(LM3S)/wbrd_fw.elf
 qemu-test: qemu $(BUILD)/host/wbrd_decode
-	cd $(ROOT) && WBRD_REQUIRE_FIRMWARE=1 bash scripts/test.sh tests/firmware tests/test_bridge_faults.py -q -s
+	cd $(ROOT) && WBRD_REQUIRE_FIRMWARE=1 bash scripts/test.sh tests/firmware tests/bridge/test_bridge_faults.py -q -s
 
 # ---------------------------------------------------------------- flash (EK-TM4C1294XL over its ICDI)
 # lm4flash (Debian lm4flash) writes the .bin at address 0 over the debug USB; the udev rule

@@ -3,7 +3,7 @@ served by ``wbrd_board_emulator``, and the C firmware in QEMU (lm3s6965evb).
 
 ``Emulator`` / ``Qemu``: one board on a pty, for the conformance suite (test_conformance.py).
 ``fault_board(kind, tmp)``: a board of either kind behind the bridge's port path
-``tmp/tiva``, with the faults tests/test_bridge_faults.py injects (``FaultBoard``).
+``tmp/tiva``, with the faults tests/bridge/test_bridge_faults.py injects (``FaultBoard``).
 
 A board kind for the conformance suite is a class with ``name``, ``power_on_cause`` (the
 boot frame's reset cause after a power-on: protocol.RESET_*), ``board_clock`` (True when it

@@ -6,7 +6,7 @@ disturbance estimate switched off: rhohat_0 not used by the law, a params-file f
 above H-ADRC's bound, so the bound can fail.
 
 Measured 22 Dec 2026 (the runs are deterministic: the same digits on every repeat), with
-    .venv/lib/wbrd_sim/wbrd_inprocess --controller C --cycles 1 --measurement M
+    .venv/lib/wbrd_lab/wbrd_inprocess --controller C --cycles 1 --measurement M
                    image (camera)   joint_states
     hadrc          0.01361 rad      0.00683 rad
     pd             0.03866          0.03366

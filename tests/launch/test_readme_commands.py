@@ -42,7 +42,7 @@ def _paths():
 
 def test_the_docs_name_paths_at_all():
     paths = {p for _, p in _paths()}
-    assert {".venv/lib/wbrd_sim/wbrd_tune", "scripts/walk_twin.sh", "config/bridge.yaml"} <= paths
+    assert {".venv/lib/wbrd_lab/wbrd_tune", "scripts/walk_twin.sh", "config/bridge.yaml"} <= paths
 
 
 @pytest.mark.parametrize("doc,path", _paths())

@@ -1,6 +1,6 @@
 """The in-process runner: controller core + twin plant + camera renderer + vision pipeline in
 ONE process, lock-stepped exactly as the node graph runs them, without DDS. For Monte Carlo,
-tuning and quick experiments; the graph stays the reference (tests/sim/test_inprocess_agreement.py
+tuning and quick experiments; the graph stays the reference (tests/lab/test_inprocess_agreement.py
 checks that both feed the loop the same inputs).
 
 Per tick k (t_k = k * period), as ``wbrd_sim.sim_node`` + ``wbrd_camera`` + ``wbrd_controller``:
