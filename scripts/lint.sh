@@ -7,10 +7,12 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 bash scripts/setup.sh
 BIN="$ROOT/.venv/bin"
-PKGS=(src/wbrd_common/wbrd_common src/wbrd_control/wbrd_control src/wbrd_sim/wbrd_sim
-      src/wbrd_vision/wbrd_vision src/wbrd_bridge/wbrd_bridge src/wbrd_bag/wbrd_bag
-      src/wbrd_launch/wbrd_launch)
-      src/wbrd_lab/wbrd_lab)
+# every Python package of the project (src/<pkg>/<pkg>/; wbrd_interfaces is rosidl only)
+PKGS=()
+for d in src/wbrd_*/; do
+  pkg="$(basename "$d")"
+  [[ -d "$d$pkg" ]] && PKGS+=("$d$pkg")
+done
 if [[ "${1:-}" == "--fix" ]]; then
   "$BIN/ruff" check --fix .
   "$BIN/ruff" format .

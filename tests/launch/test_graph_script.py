@@ -12,10 +12,8 @@ import threading
 import time
 
 import pytest
-from wbrd_launch.graph_plan import GraphOptions
 
 from graph_util import CONFIG, NO_DDS, ROOT, VENV, ros_env, wait_for, wait_nodes_up
-from wbrd_launch import graph_plan
 
 SCRIPT = ROOT / "ros2_ws" / "wbrd_graph.sh"
 SIM_NODES = ("wbrd_sim", "wbrd_controller")  # sim --no-record --measurement joint_states

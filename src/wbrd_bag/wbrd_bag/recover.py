@@ -17,14 +17,13 @@ A complete bag is left as it is (``--force`` rewrites it anyway).
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List
 
 import yaml
 from mcap.writer import Writer
 
-from .bag_reader import Scan, bag_files, bag_info, is_complete, scan
+from .bag_reader import Scan, bag_files, is_complete, scan
 from .bag_writer import (
     FileInfo,
     TopicInfo,
