@@ -1,0 +1,363 @@
+"""One TM4C1294NCPDT: the firmware's ELF in flash under Unicorn (Thumb, M-class, a
+Cortex-M4 CPU model), 256 KB SRAM, the register models on the bus, and chip time.
+
+**Time.** ``now`` is chip time in seconds from power-on. Code that runs a whole Unicorn
+run (a busy loop, a hang) costs one system clock cycle per instruction (no flash wait
+states, no bus stalls); code that ends in WFI, a fault or a reset request within a run is
+counted as taking no time, except with ``trace=True`` (every instruction counted, slow:
+for tests that count instructions). A sleeping core (WFI) skips to the next event: the
+SysTick wrap, a UART line event, the watchdog's zero, the crystal or the PLL becoming ready.
+A run never goes past the next event, so interrupts are taken at their time.
+
+**Bus.** Flash 0x00000000-0x000FFFFF (read / execute: a write faults), SRAM
+0x20000000-0x2003FFFF, the system control space 0xE000E000 (``cortexm.Scs``), and one 4 KB
+block per modelled peripheral. Every peripheral access first asks system control whether
+the peripheral is clocked (``sysctl.SysCtl.clocked``): if not, the access is dropped (reads
+0) and raises a bus fault, escalated to HardFault, as on silicon; ``gating_faults`` records
+it. An access anywhere else (an unmodelled peripheral, a bad pointer) faults too and is
+recorded in ``faults``.
+
+**The world around the chip.** ``uart0.feed`` / ``uart0.sink``: the PC's end of the
+serial line. ``gpio["J"].external[0]``: the e-stop input (see ``estop``). ``cups``: the two
+suction cups behind the pumps on PL0 / PL1 and the vacuum sensors on AIN0 / AIN1.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from pathlib import Path
+from typing import Callable, Dict, List, Optional, Tuple, Union
+
+from unicorn import (
+    UC_ARCH_ARM,
+    UC_HOOK_CODE,
+    UC_MODE_MCLASS,
+    UC_MODE_THUMB,
+    UC_PROT_EXEC,
+    UC_PROT_READ,
+    UC_PROT_WRITE,
+    Uc,
+    UcError,
+)
+from unicorn import arm_const as A
+
+from . import elf
+from .adc import Adc0
+from .cortexm import EXC_RETURN_HANDLER_MSP, EXC_RETURN_THREAD_MSP, HARDFAULT, NMI, Scs
+from .cups import Cups
+from .gpio import PORTS, GpioPort
+from .peripheral import Peripheral
+from .pwm import Pwm0
+from .sysctl import RESC_POR, RESC_SW, RESC_WDT0, SysCtl
+from .uart import Uart0
+from .watchdog import Watchdog0
+
+FLASH = (0x00000000, 0x100000)
+SRAM = (0x20000000, 0x40000)
+MAX_RUN = 200_000  # instructions per Unicorn run at most
+MASKED_RUN = 64  # instructions per run while an interrupt waits for PRIMASK to clear
+WFI = b"\x30\xbf"
+FRAME_REGS = [A.UC_ARM_REG_R0, A.UC_ARM_REG_R1, A.UC_ARM_REG_R2, A.UC_ARM_REG_R3, A.UC_ARM_REG_R12, A.UC_ARM_REG_LR]
+
+
+class Chip:
+    def __init__(
+        self,
+        image: Union[str, Path, elf.Image],
+        crystal_ok: bool = True,
+        pll_locks: bool = True,
+        trace: bool = False,
+    ):
+        self.image = image if isinstance(image, elf.Image) else elf.load(image)
+        self.now = 0.0
+        self.faults: List[Tuple[float, str, int]] = []  # (t, what, pc)
+        self.resets: List[Tuple[float, int]] = []  # (t, RESC bits of the cause)
+        self.writes: List[Tuple[int, float, str, int, int]] = []  # trace: (instructions, t, periph, off, value)
+        self.on_reset: List[Callable[[], None]] = []
+        self.icount = 0
+        self.trace = trace
+        self.sysctl = SysCtl(self, crystal_ok, pll_locks)
+        self.scs = Scs(self)
+        self.gpio: Dict[str, GpioPort] = {p: GpioPort(p) for p in PORTS}
+        self.pwm0 = Pwm0()
+        self.uart0 = Uart0(self)
+        self.adc0 = Adc0(self)
+        self.wdt0 = Watchdog0(self)
+        self.peripherals: List[Peripheral] = [
+            self.sysctl, self.scs, self.pwm0, self.uart0, self.adc0, self.wdt0, *self.gpio.values(),
+        ]  # fmt: skip
+        self.cups = Cups(self)
+        self.uc = Uc(UC_ARCH_ARM, UC_MODE_THUMB | UC_MODE_MCLASS)
+        self.uc.ctl_set_cpu_model(A.UC_CPU_ARM_CORTEX_M4)
+        self.uc.mem_map(FLASH[0], FLASH[1], UC_PROT_READ | UC_PROT_EXEC)
+        self.uc.mem_map(SRAM[0], SRAM[1], UC_PROT_READ | UC_PROT_WRITE | UC_PROT_EXEC)
+        for p in self.peripherals:
+            self.uc.mmio_map(p.base, p.size, self._read, p, self._write, p)
+        for addr, data in self.image.segments:
+            self.uc.mem_write(addr, data)
+        if trace:
+            self.uc.hook_add(UC_HOOK_CODE, self._count)
+        self._stop = False
+        self._stop_pc: Optional[int] = None
+        self._bus_fault: Optional[str] = None
+        self.reset(RESC_POR)
+
+    # ---------------------------------------------------------------- bus
+    def _count(self, uc, address, size, user_data) -> None:
+        self.icount += 1
+
+    def _read(self, uc, off: int, size: int, p: Peripheral) -> int:
+        if not self.sysctl.clocked(p.gate):
+            self._gated(p, off, "read")
+            return 0
+        return p.read(off, size) & ((1 << (8 * size)) - 1)
+
+    def _write(self, uc, off: int, size: int, value: int, p: Peripheral) -> None:
+        if not self.sysctl.clocked(p.gate):
+            self._gated(p, off, "write")
+            return
+        if self.trace:
+            self.writes.append((self.icount, self.now, p.name, off, value))
+        p.write(off, size, value)
+
+    def _gated(self, p: Peripheral, off: int, what: str) -> None:
+        self.sysctl.gating_faults.append((self.now, p.name, off, what))
+        self._bus_fault = f"{what} of {p.name} + {off:#05x} with its clock off"
+        self._stop = True  # precise: the stacked PC is the faulting instruction
+        self.uc.emu_stop()
+
+    def stop_cpu(self) -> None:
+        """End the current Unicorn run after this instruction (called from a register
+        write that has an effect the run loop must see at once: a pended interrupt, a reset
+        request, a new clock). Unicorn stops with the PC still at the writing instruction,
+        whose write has been done: the run loop steps over it (``_run``)."""
+        self._stop = True
+        self._stop_pc = self.uc.reg_read(A.UC_ARM_REG_PC)
+        self.uc.emu_stop()
+
+    def clock_changed(self, old_hz: float, new_hz: float) -> None:
+        self.stop_cpu()
+
+    # ---------------------------------------------------------------- reset
+    def reset(self, cause: int) -> None:
+        """A chip reset: every register model to its reset state, the core from the vector
+        table; RESC gains ``cause`` (power-on clears it first). SRAM keeps its contents
+        except at power-on."""
+        if cause & RESC_POR:
+            self.sysctl.resc = 0
+            self.uc.mem_write(SRAM[0], bytes(SRAM[1]))
+        self.sysctl.resc |= cause
+        self.resets.append((self.now, cause))
+        for p in self.peripherals:
+            p.reset()
+        for r in range(A.UC_ARM_REG_R0, A.UC_ARM_REG_R12 + 1):
+            self.uc.reg_write(r, 0)
+        self.uc.reg_write(A.UC_ARM_REG_PRIMASK, 0)
+        sp, pc = struct.unpack("<II", self.uc.mem_read(0, 8))
+        self.uc.reg_write(A.UC_ARM_REG_SP, sp)
+        self.uc.reg_write(A.UC_ARM_REG_LR, 0xFFFFFFFF)
+        self.uc.reg_write(A.UC_ARM_REG_PC, pc)
+        self.pc = pc | 1
+        self.sleeping = False
+        self.locked_up = False
+        for f in self.on_reset:
+            f()
+
+    # ---------------------------------------------------------------- exceptions
+    def _vector(self, exc: int) -> int:
+        vtor = self.scs.reg(0xD08) & ~0x7F
+        return struct.unpack("<I", self.uc.mem_read(vtor + 4 * exc, 4))[0]
+
+    def _lines(self) -> set:
+        lines = set()
+        if self.uart0.irq_line():
+            lines.add(self.uart0.irq)
+        if self.wdt0.irq_line():
+            lines.add(self.wdt0.irq)
+        if self.wdt0.nmi_line() and NMI not in self.scs.active:
+            self.scs.pending.add(NMI)
+        return lines
+
+    def _enter(self, exc: int) -> None:
+        uc = self.uc
+        sp = uc.reg_read(A.UC_ARM_REG_SP)
+        xpsr = uc.reg_read(A.UC_ARM_REG_XPSR)
+        frame_sp = (sp - 32) & ~7
+        if (sp - 32) & 4:
+            xpsr |= 1 << 9
+        vals = [uc.reg_read(r) for r in FRAME_REGS] + [self.pc & ~1, xpsr]
+        try:
+            uc.mem_write(frame_sp, struct.pack("<8I", *vals))
+        except UcError:
+            self._fault("stacking fault", self.pc)  # the stack itself is bad: lockup below
+            self.locked_up = True
+            return
+        uc.reg_write(A.UC_ARM_REG_SP, frame_sp)
+        uc.reg_write(A.UC_ARM_REG_LR, EXC_RETURN_HANDLER_MSP if self.scs.active else EXC_RETURN_THREAD_MSP)
+        self.scs.pending.discard(exc)
+        self.scs.active.append(exc)
+        self.pc = self._vector(exc) | 1
+        self.sleeping = False
+
+    def _return(self) -> None:
+        uc = self.uc
+        sp = uc.reg_read(A.UC_ARM_REG_SP)
+        vals = struct.unpack("<8I", uc.mem_read(sp, 32))
+        for r, v in zip(FRAME_REGS, vals[:6]):
+            uc.reg_write(r, v)
+        uc.reg_write(A.UC_ARM_REG_XPSR, vals[7] & ~(1 << 9))
+        uc.reg_write(A.UC_ARM_REG_SP, sp + 32 + (4 if vals[7] & 1 << 9 else 0))
+        self.scs.active.pop()
+        self.pc = vals[6] | 1
+
+    def _fault(self, what: str, pc: int) -> None:
+        self.faults.append((self.now, what, pc))
+        if HARDFAULT in self.scs.active or NMI in self.scs.active:
+            self.locked_up = True  # a fault in HardFault / NMI: lockup
+            return
+        self.pc = pc | 1
+        self._enter(HARDFAULT)
+
+    def inject_hardfault(self) -> None:
+        """Force a HardFault now, as a failing instruction would (for fault tests)."""
+        self._fault("injected", self.pc)
+
+    def inject_pc(self, address: int) -> None:
+        """Make the next instruction fetch come from ``address`` (a corrupted PC)."""
+        self.pc = address | 1
+        self.sleeping = False
+
+    def _take_exceptions(self) -> None:
+        primask = bool(self.uc.reg_read(A.UC_ARM_REG_PRIMASK) & 1)
+        exc = self.scs.next_exception(primask, self._lines())
+        while exc is not None and not self.locked_up:
+            xpsr = self.uc.reg_read(A.UC_ARM_REG_XPSR)
+            if xpsr & 0x0600FC00:  # inside an IT block: finish it first
+                self._run(1)
+                xpsr = self.uc.reg_read(A.UC_ARM_REG_XPSR)
+                if xpsr & 0x0600FC00:
+                    return
+            self._enter(exc)
+            exc = self.scs.next_exception(False, self._lines())
+
+    # ---------------------------------------------------------------- running
+    def next_event(self) -> float:
+        return min(
+            self.now + self.scs.systick_time_to_wrap(),
+            self.now + self.wdt0.time_to_zero(),
+            self.uart0.next_event(),
+            self.sysctl.next_event(),
+        )
+
+    def _advance_to(self, t: float) -> None:
+        dt = t - self.now
+        if dt <= 0:
+            return
+        self.scs.systick_advance(dt)
+        reset = self.wdt0.advance(dt)
+        self.now = t
+        self.uart0.advance(t)
+        self.cups.advance(dt)
+        if reset:
+            self.reset(RESC_WDT0)
+
+    def _run(self, n: int) -> int:
+        """At most ``n`` instructions from ``self.pc``; the number counted as executed."""
+        self._stop, self._bus_fault, self._stop_pc = False, None, None
+        start = self.icount
+        error: Optional[UcError] = None
+        try:
+            self.uc.emu_start(self.pc, 0xFFFFFFFF, 0, n)
+        except UcError as e:
+            error = e
+        pc = self.uc.reg_read(A.UC_ARM_REG_PC)
+        if self._stop_pc is not None and pc == self._stop_pc and not self._bus_fault:
+            pc += self._insn_len(pc)
+            self.uc.reg_write(A.UC_ARM_REG_PC, pc | 1)
+        self.pc = pc | 1
+        if self.trace:
+            executed = self.icount - start
+        else:
+            executed = n if error is None and not self._stop and not self._at_wfi(pc) else 0
+        if error is not None:
+            if pc & 0xFFFFFFF0 == 0xFFFFFFF0 and self.scs.active:
+                self._return()
+            else:
+                self._fault(str(error), pc)
+        elif self._bus_fault:
+            self._fault(self._bus_fault, pc)
+        elif self.scs.reset_requested:
+            self.reset(RESC_SW)
+        elif self._at_wfi(pc):
+            self.sleeping = True
+        return executed
+
+    def _insn_len(self, pc: int) -> int:
+        hw = struct.unpack("<H", self.uc.mem_read(pc & ~1, 2))[0]
+        return 4 if hw >> 11 in (0x1D, 0x1E, 0x1F) else 2
+
+    def _at_wfi(self, pc: int) -> bool:
+        try:
+            return bytes(self.uc.mem_read((pc & ~1) - 2, 2)) == WFI
+        except UcError:
+            return False
+
+    def _wake(self) -> bool:
+        cand = set(self.scs.pending) | {16 + n for n in self._lines()}
+        return any(e < 16 or e - 16 in self.scs.enabled for e in cand)
+
+    def step(self, t_end: float) -> None:
+        """One Unicorn run (or one sleep) that ends by ``t_end`` or at the next event."""
+        self._take_exceptions()
+        horizon = min(self.next_event(), t_end)
+        if self.sleeping or self.locked_up:
+            self._advance_to(max(horizon, self.now))
+            if self.sleeping and self._wake():
+                self.sleeping = False
+            return
+        hz = self.sysctl.sysclk_hz
+        n = max(1, min(MAX_RUN, math.ceil((horizon - self.now) * hz)))
+        if self.uc.reg_read(A.UC_ARM_REG_PRIMASK) & 1 and self._wake():
+            n = min(n, MASKED_RUN)
+        executed = self._run(n)
+        self._advance_to(self.now + executed / hz)
+
+    def run_until(self, t_end: float, until: Optional[Callable[[], bool]] = None) -> bool:
+        """Run to chip time ``t_end`` or until ``until()`` holds (True then)."""
+        while self.now < t_end:
+            if until is not None and until():
+                return True
+            self.step(t_end)
+        return until is not None and until()
+
+    def run(self, seconds: float, until: Optional[Callable[[], bool]] = None) -> bool:
+        return self.run_until(self.now + seconds, until)
+
+    # ---------------------------------------------------------------- outputs
+    PWM_PINS = [("F", 0), ("F", 1), ("F", 2), ("F", 3), ("G", 0)]  # M0PWM0..4 (PCTL 6)
+
+    def pwm_high(self, n: int) -> Optional[int]:
+        """High counts of M0PWMn at its pin (0 when the pin does not carry PWM0)."""
+        port, pin = self.PWM_PINS[n]
+        if self.gpio[port].function(pin) != 6 or not self.gpio[port].reg(0x51C) >> pin & 1:
+            return 0
+        return self.pwm0.high_counts(n)
+
+    def outputs(self) -> dict:
+        """What the board drives: PWM high counts per joint, DIR PM0-4 and pumps PL0-1
+        (None: not driven)."""
+        return {
+            "pwm": [self.pwm_high(n) for n in range(5)],
+            "dir": [self.gpio["M"].driven(p) for p in range(5)],
+            "pumps": [self.gpio["L"].driven(p) for p in range(2)],
+        }
+
+    def unmodelled(self) -> Dict[str, List[int]]:
+        return {p.name: sorted(p.unmodelled) for p in self.peripherals if p.unmodelled}
+
+    def symbol(self, name: str) -> int:
+        return self.image.symbol(name)
+
+    def read_u32(self, addr: int) -> int:
+        return struct.unpack("<I", self.uc.mem_read(addr, 4))[0]
