@@ -284,6 +284,48 @@ class Qemu:
         self.proc.wait(10)
 
 
+class Tiva:
+    """The TM4C1294 image itself (``TM4C_ELF``, the bytes a lab flashes) under the
+    instruction-set emulator ``wbrd_tiva_emu`` (Unicorn + a TM4C1294 register model), its
+    UART0 on a pty at the line's 115200 baud. Its e-stop loop (PL2, normally closed) starts
+    closed; SIGUSR2 toggles it. RESC reads POR after power-on. Its chip clock follows the
+    host's and never runs ahead of it, so (as for the Python board) host time bounds the
+    board's timings from below."""
+
+    name = "tiva"
+    power_on_cause = 0x01  # protocol.RESET_POWER_ON: the model's RESC.POR
+    board_clock = False
+
+    def __init__(self, tmp: Path, *args: str):
+        need(TM4C_ELF.exists(), f"{TM4C_ELF} not built")
+        link = tmp / "tiva"
+        self.proc = subprocess.Popen(
+            [str(executable("wbrd_tiva_emu", "wbrd_tiva_emu")), "--elf", str(TM4C_ELF), "--link", str(link), *args],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        try:
+            wait_for(link.exists, 30, what="wbrd_tiva_emu pty")
+        except BaseException:
+            self.proc.kill()
+            self.proc.wait(10)
+            raise
+        self.fd = os.open(link, os.O_RDWR | os.O_NOCTTY)
+        tty.setraw(self.fd, termios.TCSANOW)  # keep the boot frame already queued
+        self._open = False
+
+    def estop_button(self, pressed: bool) -> None:
+        """Open (True) or close the e-stop loop (SIGUSR2 toggles it)."""
+        if pressed != self._open:
+            self.proc.send_signal(signal.SIGUSR2)
+            self._open = pressed
+
+    def close(self):
+        os.close(self.fd)
+        self.proc.terminate()
+        self.proc.wait(10)
+
+
 # ------------------------------------------------------------------ boards under faults
 Applied = List[Dict[str, object]]
 

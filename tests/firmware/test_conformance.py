@@ -11,7 +11,7 @@ import statistics
 import time
 
 import pytest
-from boards import Emulator, Link, Qemu, watchdog_trip
+from boards import Emulator, Link, Qemu, Tiva, watchdog_trip
 
 from wbrd_bridge.board import board_params
 from wbrd_bridge.protocol import Boot, encode_command, make_frame, stop_frame
@@ -19,7 +19,7 @@ from wbrd_bridge.protocol import Boot, encode_command, make_frame, stop_frame
 FIGURES = {}
 
 
-@pytest.fixture(params=[Emulator, Qemu], ids=["emulator", "qemu"])
+@pytest.fixture(params=[Emulator, Qemu, Tiva], ids=["emulator", "qemu", "tiva"])
 def board(request, tmp_path):
     b = request.param(tmp_path)
     link = Link(b.fd)

@@ -32,6 +32,7 @@ from typing import Callable, Dict, List, Optional, Tuple, Union
 from unicorn import (
     UC_ARCH_ARM,
     UC_HOOK_CODE,
+    UC_HOOK_INTR,
     UC_MODE_MCLASS,
     UC_MODE_THUMB,
     UC_PROT_EXEC,
@@ -49,6 +50,7 @@ from .cups import Cups
 from .gpio import PORTS, GpioPort
 from .peripheral import Peripheral
 from .pwm import Pwm0
+from .regs import Regs
 from .sysctl import RESC_POR, RESC_SW, RESC_WDT0, SysCtl
 from .uart import Uart0
 from .watchdog import Watchdog0
@@ -58,7 +60,11 @@ SRAM = (0x20000000, 0x40000)
 MAX_RUN = 200_000  # instructions per Unicorn run at most
 MASKED_RUN = 64  # instructions per run while an interrupt waits for PRIMASK to clear
 WFI = b"\x30\xbf"
+# QEMU's ARM exception numbers as Unicorn passes them to UC_HOOK_INTR (target/arm/cpu.h)
+EXCP_EXCEPTION_EXIT = 8
+CPU_EXCEPTIONS = {1: "undefined instruction", 3: "prefetch abort", 4: "data abort", 8: "EXC_RETURN in thread mode", 18: "no coprocessor", 19: "invalid state"}
 FRAME_REGS = [A.UC_ARM_REG_R0, A.UC_ARM_REG_R1, A.UC_ARM_REG_R2, A.UC_ARM_REG_R3, A.UC_ARM_REG_R12, A.UC_ARM_REG_LR]
+ENTRY_REGS = [*FRAME_REGS, A.UC_ARM_REG_SP, A.UC_ARM_REG_XPSR]
 
 
 class Chip:
@@ -90,16 +96,24 @@ class Chip:
         self.cups = Cups(self)
         self.uc = Uc(UC_ARCH_ARM, UC_MODE_THUMB | UC_MODE_MCLASS)
         self.uc.ctl_set_cpu_model(A.UC_CPU_ARM_CORTEX_M4)
+        self.regs = Regs(self.uc)
+        self._read_entry = self.regs.reader(ENTRY_REGS)
+        self._write_return = self.regs.writer([*FRAME_REGS, A.UC_ARM_REG_XPSR, A.UC_ARM_REG_SP])
+        self._write_entry = self.regs.writer([A.UC_ARM_REG_SP, A.UC_ARM_REG_LR])
         self.uc.mem_map(FLASH[0], FLASH[1], UC_PROT_READ | UC_PROT_EXEC)
         self.uc.mem_map(SRAM[0], SRAM[1], UC_PROT_READ | UC_PROT_WRITE | UC_PROT_EXEC)
         for p in self.peripherals:
             self.uc.mmio_map(p.base, p.size, self._read, p, self._write, p)
         for addr, data in self.image.segments:
             self.uc.mem_write(addr, data)
+        # CPU exceptions Unicorn raises (EXC_RETURN, undefined instruction, bad fetch) come
+        # to this hook: an exception return is done inside the same Unicorn run
+        self.uc.hook_add(UC_HOOK_INTR, self._intr_hook)
         if trace:
             self.uc.hook_add(UC_HOOK_CODE, self._count)
         self._stop = False
         self._stop_pc: Optional[int] = None
+        self._cpu_exception: Optional[Tuple[int, int]] = None
         self._bus_fault: Optional[str] = None
         self.reset(RESC_POR)
 
@@ -133,7 +147,7 @@ class Chip:
         request, a new clock). Unicorn stops with the PC still at the writing instruction,
         whose write has been done: the run loop steps over it (``_run``)."""
         self._stop = True
-        self._stop_pc = self.uc.reg_read(A.UC_ARM_REG_PC)
+        self._stop_pc = self.regs.read(A.UC_ARM_REG_PC)
         self.uc.emu_stop()
 
     def clock_changed(self, old_hz: float, new_hz: float) -> None:
@@ -181,20 +195,19 @@ class Chip:
 
     def _enter(self, exc: int) -> None:
         uc = self.uc
-        sp = uc.reg_read(A.UC_ARM_REG_SP)
-        xpsr = uc.reg_read(A.UC_ARM_REG_XPSR)
+        *regs, sp, xpsr = self._read_entry()
         frame_sp = (sp - 32) & ~7
         if (sp - 32) & 4:
             xpsr |= 1 << 9
-        vals = [uc.reg_read(r) for r in FRAME_REGS] + [self.pc & ~1, xpsr]
+        vals = [*regs, self.pc & ~1, xpsr]
         try:
             uc.mem_write(frame_sp, struct.pack("<8I", *vals))
         except UcError:
             self._fault("stacking fault", self.pc)  # the stack itself is bad: lockup below
             self.locked_up = True
             return
-        uc.reg_write(A.UC_ARM_REG_SP, frame_sp)
-        uc.reg_write(A.UC_ARM_REG_LR, EXC_RETURN_HANDLER_MSP if self.scs.active else EXC_RETURN_THREAD_MSP)
+        lr = EXC_RETURN_HANDLER_MSP if self.scs.active else EXC_RETURN_THREAD_MSP
+        self._write_entry((frame_sp, lr))
         self.scs.pending.discard(exc)
         self.scs.active.append(exc)
         self.pc = self._vector(exc) | 1
@@ -202,14 +215,20 @@ class Chip:
 
     def _return(self) -> None:
         uc = self.uc
-        sp = uc.reg_read(A.UC_ARM_REG_SP)
+        sp = self.regs.read(A.UC_ARM_REG_SP)
         vals = struct.unpack("<8I", uc.mem_read(sp, 32))
-        for r, v in zip(FRAME_REGS, vals[:6]):
-            uc.reg_write(r, v)
-        uc.reg_write(A.UC_ARM_REG_XPSR, vals[7] & ~(1 << 9))
-        uc.reg_write(A.UC_ARM_REG_SP, sp + 32 + (4 if vals[7] & 1 << 9 else 0))
+        self._write_return((*vals[:6], vals[7] & ~(1 << 9), sp + 32 + (4 if vals[7] & 1 << 9 else 0)))
         self.scs.active.pop()
         self.pc = vals[6] | 1
+
+    def _intr_hook(self, uc, intno: int, user_data) -> None:
+        pc = self.regs.read(A.UC_ARM_REG_PC)
+        if intno == EXCP_EXCEPTION_EXIT and self.scs.active and pc & 0xFFFFFFF0 == 0xFFFFFFF0:
+            self._return()
+            self.regs.write(A.UC_ARM_REG_PC, self.pc)
+            return
+        self._cpu_exception = (intno, pc)
+        uc.emu_stop()
 
     def _fault(self, what: str, pc: int) -> None:
         self.faults.append((self.now, what, pc))
@@ -229,13 +248,16 @@ class Chip:
         self.sleeping = False
 
     def _take_exceptions(self) -> None:
-        primask = bool(self.uc.reg_read(A.UC_ARM_REG_PRIMASK) & 1)
-        exc = self.scs.next_exception(primask, self._lines())
+        lines = self._lines()
+        if not self.scs.pending and not lines:
+            return
+        primask = bool(self.regs.read(A.UC_ARM_REG_PRIMASK) & 1)
+        exc = self.scs.next_exception(primask, lines)
         while exc is not None and not self.locked_up:
-            xpsr = self.uc.reg_read(A.UC_ARM_REG_XPSR)
+            xpsr = self.regs.read(A.UC_ARM_REG_XPSR)
             if xpsr & 0x0600FC00:  # inside an IT block: finish it first
                 self._run(1)
-                xpsr = self.uc.reg_read(A.UC_ARM_REG_XPSR)
+                xpsr = self.regs.read(A.UC_ARM_REG_XPSR)
                 if xpsr & 0x0600FC00:
                     return
             self._enter(exc)
@@ -264,14 +286,14 @@ class Chip:
 
     def _run(self, n: int) -> int:
         """At most ``n`` instructions from ``self.pc``; the number counted as executed."""
-        self._stop, self._bus_fault, self._stop_pc = False, None, None
+        self._stop, self._bus_fault, self._stop_pc, self._cpu_exception = False, None, None, None
         start = self.icount
         error: Optional[UcError] = None
         try:
             self.uc.emu_start(self.pc, 0xFFFFFFFF, 0, n)
         except UcError as e:
             error = e
-        pc = self.uc.reg_read(A.UC_ARM_REG_PC)
+        pc = self.regs.read(A.UC_ARM_REG_PC)
         if self._stop_pc is not None and pc == self._stop_pc and not self._bus_fault:
             pc += self._insn_len(pc)
             self.uc.reg_write(A.UC_ARM_REG_PC, pc | 1)
@@ -280,11 +302,11 @@ class Chip:
             executed = self.icount - start
         else:
             executed = n if error is None and not self._stop and not self._at_wfi(pc) else 0
-        if error is not None:
-            if pc & 0xFFFFFFF0 == 0xFFFFFFF0 and self.scs.active:
-                self._return()
-            else:
-                self._fault(str(error), pc)
+        if self._cpu_exception is not None:
+            intno, at = self._cpu_exception
+            self._fault(f"CPU exception {intno} ({CPU_EXCEPTIONS.get(intno, '?')})", at)
+        elif error is not None:
+            self._fault(str(error), pc)
         elif self._bus_fault:
             self._fault(self._bus_fault, pc)
         elif self.scs.reset_requested:
@@ -318,7 +340,7 @@ class Chip:
             return
         hz = self.sysctl.sysclk_hz
         n = max(1, min(MAX_RUN, math.ceil((horizon - self.now) * hz)))
-        if self.uc.reg_read(A.UC_ARM_REG_PRIMASK) & 1 and self._wake():
+        if self.regs.read(A.UC_ARM_REG_PRIMASK) & 1 and self._wake():
             n = min(n, MASKED_RUN)
         executed = self._run(n)
         self._advance_to(self.now + executed / hz)

@@ -10,7 +10,8 @@ Modelled:
 - **Oscillators and PLL.** MOSCCTL (reset NOXTAL | PWRDN): clearing both starts the 25 MHz
   crystal, RIS.MOSCPUPRIS (bit 8) sets ``mosc_startup_s`` later, or never with a dead
   crystal (``crystal_ok = False``). PLLFREQ0/1 (MINT, MFRAC, N, Q, PLLPWR) and
-  RSCLKCFG.NEWFREQ start a lock: PLLSTAT.LOCK (and RIS.PLLLRIS, bit 6) ``pll_lock_s``
+  powering the PLL (PLLFREQ0.PLLPWR 0 -> 1) or RSCLKCFG.NEWFREQ with it powered start a
+  lock on the values then in PLLFREQ0/1 and RSCLKCFG.PLLSRC: PLLSTAT.LOCK (and RIS.PLLLRIS, bit 6) ``pll_lock_s``
   later, or never (``pll_locks = False``, or a PLL source that is not running).
 - **System clock** from RSCLKCFG: OSCSRC (PIOSC 16 MHz, MOSC 25 MHz) / (OSYSDIV + 1), or
   with USEPLL the VCO fin / ((Q + 1)(N + 1)) * (MINT + MFRAC / 1024) / (PSYSDIV + 1).
@@ -160,8 +161,14 @@ class SysCtl(Peripheral):
                 return
         if off in (RIS, PLLSTAT) or off in PR.values():
             return  # read-only
+        was_powered = self.reg(PLLFREQ0) & PLLFREQ0_PLLPWR
         super().write(off, size, value)
-        if off == MOSCCTL:
+        if off == PLLFREQ0:
+            if not value & PLLFREQ0_PLLPWR:
+                self.pll_lock_at = None  # powered down
+            elif not was_powered:
+                self._start_lock(self.reg(RSCLKCFG) >> 24 & 0xF, now)  # powered up: locks
+        elif off == MOSCCTL:
             on = not value & (MOSCCTL_NOXTAL | MOSCCTL_PWRDN)
             if on and self.mosc_ready_at is None and self.crystal_ok:
                 self.mosc_ready_at = now + self.mosc_startup_s
@@ -174,13 +181,8 @@ class SysCtl(Peripheral):
             self._rsclkcfg(value, now)
 
     def _rsclkcfg(self, value: int, now: float) -> None:
-        if value & RSCLKCFG_NEWFREQ:
-            pllsrc = value >> 24 & 0xF
-            if self.reg(PLLFREQ0) & PLLFREQ0_PLLPWR and self.pll_locks and self._source_running(pllsrc):
-                self.pll_lock_at = now + self.pll_lock_s
-                self.chip.stop_cpu()
-            else:
-                self.pll_lock_at = None
+        if value & RSCLKCFG_NEWFREQ and self.reg(PLLFREQ0) & PLLFREQ0_PLLPWR:
+            self._start_lock(value >> 24 & 0xF, now)
         if value & RSCLKCFG_MEMTIMU:
             self.memtim_active = self.reg(MEMTIM0)
         if value & RSCLKCFG_USEPLL:
@@ -195,6 +197,14 @@ class SysCtl(Peripheral):
             else:
                 self.clock_faults.append((now, f"OSCSRC {osc} selected while it is not running"))
         self._check_timing(now)
+
+    def _start_lock(self, pllsrc: int, now: float) -> None:
+        """PLLPWR set (or NEWFREQ with it set): the PLL (re)locks on the new values."""
+        if self.pll_locks and self._source_running(pllsrc):
+            self.pll_lock_at = now + self.pll_lock_s
+            self.chip.stop_cpu()
+        else:
+            self.pll_lock_at = None
 
     def _set_clock(self, hz: float, source: str, now: float) -> None:
         if hz != self.sysclk_hz:
