@@ -289,8 +289,8 @@ class Tiva:
     instruction-set emulator ``wbrd_tiva_emu`` (Unicorn + a TM4C1294 register model), its
     UART0 on a pty at the line's 115200 baud. Its e-stop loop (PL2, normally closed) starts
     closed; SIGUSR2 toggles it. RESC reads POR after power-on. Its chip clock follows the
-    host's and never runs ahead of it, so (as for the Python board) host time bounds the
-    board's timings from below."""
+    host's, at most 3 ms ahead (``wbrd_tiva_emu.serve.LEAD_S``), so (as for the Python
+    board) host time bounds the board's timings from below, to 3 ms."""
 
     name = "tiva"
     power_on_cause = 0x01  # protocol.RESET_POWER_ON: the model's RESC.POR

@@ -24,6 +24,7 @@ suction cups behind the pumps on PL0 / PL1 and the vacuum sensors on AIN0 / AIN1
 
 from __future__ import annotations
 
+import functools
 import math
 import struct
 from pathlib import Path
@@ -50,6 +51,7 @@ from .cups import Cups
 from .gpio import PORTS, GpioPort
 from .peripheral import Peripheral
 from .pwm import Pwm0
+from . import regs
 from .regs import Regs
 from .sysctl import RESC_POR, RESC_SW, RESC_WDT0, SysCtl
 from .uart import Uart0
@@ -102,8 +104,10 @@ class Chip:
         self._write_entry = self.regs.writer([A.UC_ARM_REG_SP, A.UC_ARM_REG_LR])
         self.uc.mem_map(FLASH[0], FLASH[1], UC_PROT_READ | UC_PROT_EXEC)
         self.uc.mem_map(SRAM[0], SRAM[1], UC_PROT_READ | UC_PROT_WRITE | UC_PROT_EXEC)
-        for p in self.peripherals:
-            self.uc.mmio_map(p.base, p.size, self._read, p, self._write, p)
+        self._mmio = [
+            regs.mmio_map(self.uc, p.base, p.size, functools.partial(self._read, p), functools.partial(self._write, p))
+            for p in self.peripherals
+        ]
         for addr, data in self.image.segments:
             self.uc.mem_write(addr, data)
         # CPU exceptions Unicorn raises (EXC_RETURN, undefined instruction, bad fetch) come
@@ -121,13 +125,13 @@ class Chip:
     def _count(self, uc, address, size, user_data) -> None:
         self.icount += 1
 
-    def _read(self, uc, off: int, size: int, p: Peripheral) -> int:
+    def _read(self, p: Peripheral, off: int, size: int) -> int:
         if not self.sysctl.clocked(p.gate):
             self._gated(p, off, "read")
             return 0
         return p.read(off, size) & ((1 << (8 * size)) - 1)
 
-    def _write(self, uc, off: int, size: int, value: int, p: Peripheral) -> None:
+    def _write(self, p: Peripheral, off: int, size: int, value: int) -> None:
         if not self.sysctl.clocked(p.gate):
             self._gated(p, off, "write")
             return

@@ -1,7 +1,7 @@
-"""Fast access to the 32-bit core registers: straight calls into Unicorn's C library
-(``uc_reg_read`` / ``uc_reg_write`` and their batch forms), skipping the Python binding's
-per-call type dispatch, which costs more than the emulated work of a SysTick tick. Only
-for 32-bit registers (r0-r15, xPSR, PRIMASK ...)."""
+"""Fast paths into Unicorn's C library, skipping the Python binding's per-call layers
+(type dispatch, wrappers), which cost more than the emulated work of a SysTick tick: the
+32-bit core registers (``uc_reg_read`` / ``uc_reg_write`` and their batch forms; r0-r15,
+xPSR, PRIMASK ...) and MMIO callbacks (``uc_mmio_map`` with plain ctypes callbacks)."""
 
 from __future__ import annotations
 
@@ -58,3 +58,14 @@ class Regs:
 
 def pairs(values: Sequence[Tuple[int, int]]) -> Tuple[List[int], List[int]]:
     return [r for r, _ in values], [v for _, v in values]
+
+
+def mmio_map(uc: Uc, address: int, size: int, read, write) -> tuple:
+    """Map ``read(offset, size) -> int`` / ``write(offset, size, value)`` on
+    [address, address + size); returns the ctypes callbacks (keep them referenced)."""
+    rd = _binding.MMIO_READ_CFUNC(lambda h, off, sz, ud: read(off, sz))
+    wr = _binding.MMIO_WRITE_CFUNC(lambda h, off, sz, val, ud: write(off, sz, val))
+    status = _lib.uc_mmio_map(uc._uch, address, size, rd, 0, wr, 0)
+    if status != 0:
+        raise RuntimeError(f"uc_mmio_map({address:#x}, {size:#x}) failed: {status}")
+    return rd, wr

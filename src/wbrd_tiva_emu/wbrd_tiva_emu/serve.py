@@ -2,8 +2,9 @@
 under Unicorn with the register model of this package, its UART0 on a pseudo-terminal:
 the same serial face as the LaunchPad's debug-USB port, the QEMU board and
 ``wbrd_board_emulator``. Prints ``PTY <path>`` (and makes ``--link`` a symlink to it), then
-runs the chip in real time: chip time follows the host's clock and never runs ahead of it
-(a host too slow for the firmware's work makes it lag, never lead). Between the PC and the
+runs the chip in real time: chip time follows the host's clock, at most 3 ms ahead of it
+(so that a frame exchange runs without a host wake-up per byte; a host too slow for the
+firmware's work makes it lag). Between the PC and the
 UART the line runs at 115200 baud (8N1: 87 us a byte), as the real one does.
 
     wbrd_tiva_emu --elf firmware/build/tm4c1294/wbrd_fw.elf --link /tmp/wbrd_tiva
@@ -28,13 +29,17 @@ from typing import List
 from .chip import Chip
 
 ESTOP_PORT, ESTOP_PIN = "L", 2
+# chip time may run this far ahead of the host's: a frame exchange on the line (2.8 ms) runs
+# in one burst instead of one host wake-up per byte, each late on a busy host
+LEAD_S = 0.003
 
 
 class PtyServer:
     """A chip whose UART0 is the master side of a pty; ``poll`` is one turn of the loop."""
 
-    def __init__(self, chip: Chip, link: str = ""):
+    def __init__(self, chip: Chip, link: str = "", lead: float = LEAD_S):
         self.chip = chip
+        self.lead = lead
         self.master, self.slave = os.openpty()
         tty.setraw(self.slave)
         os.set_blocking(self.master, False)
@@ -57,15 +62,15 @@ class PtyServer:
 
     def poll(self, max_wait: float = 0.01) -> None:
         chip = self.chip
-        chip.run_until(self.host_now())
-        wait = max(0.0, min(chip.next_event() - self.host_now(), max_wait)) if chip.sleeping else 0.0
+        chip.run_until(self.host_now() + self.lead)
+        wait = max(0.0, min(chip.next_event() - self.lead - self.host_now(), max_wait)) if chip.sleeping else 0.0
         r, _, _ = select.select([self.master], [], [], wait)
         if r:
             try:
                 data = os.read(self.master, 4096)
             except OSError:
                 data = b""
-            chip.run_until(self.host_now())
+            chip.run_until(self.host_now() + self.lead)
             chip.uart0.feed(data)
 
 

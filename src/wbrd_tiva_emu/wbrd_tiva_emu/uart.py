@@ -3,7 +3,9 @@
 
 Modelled: DR, FR (RXFE, RXFF, TXFF, TXFE, BUSY), IBRD/FBRD, LCRH (WLEN, PEN, STP2, FEN),
 CTL (UARTEN, TXE, RXE), IFLS, IM/RIS/MIS/ICR (RX, TX, RT, OE), CC (system clock or PIOSC).
-Both 16-byte FIFOs at the line's pace: a byte takes (start + data + parity + stop bits) /
+Both 16-byte FIFOs at the line's pace (brought up to date at every access and event: the
+run loop stops only where the firmware can see a change its interrupt mask asks for): a
+byte takes (start + data + parity + stop bits) /
 baud; the UART's baud is its clock / (16 (IBRD + FBRD / 64)). The PC's end of the line
 (``feed``: bytes in; ``sink``: bytes out) runs at ``line_baud`` (115200); when the UART's
 rate is off by more than 2.5 % (a wrong clock) every byte both ways is garbled: the PC
@@ -53,9 +55,10 @@ class Uart0(Peripheral):
         self.rx: Deque[int] = deque()
         self.tx: Deque[int] = deque()
         self.ris = 0
-        self.tx_done_at: Optional[float] = None
-        self.rx_next_at: Optional[float] = None
+        self.tx_head_done: Optional[float] = None  # when the byte on the wire is out
+        self.rx_next_at: Optional[float] = None  # when the next byte of ``line`` lands
         self.rt_at: Optional[float] = None
+        self._advanced = -1.0
 
     # ---------------------------------------------------------------- line timing
     def frame_bits(self) -> int:
@@ -88,41 +91,50 @@ class Uart0(Peripheral):
             self.rx_next_at = self.chip.now + self.frame_bits() / self.line_baud
 
     def next_event(self) -> float:
-        return min((t for t in (self.tx_done_at, self.rx_next_at, self.rt_at) if t is not None), default=float("inf"))
+        """The next time the firmware can see a change it is waiting for: the RX FIFO
+        reaching its interrupt level, the receive time-out, the TX FIFO draining to its
+        level (only those the interrupt mask enables; the FIFOs are brought up to date
+        lazily at every access, ``advance``)."""
+        im, t = self.reg(IM), float("inf")
+        if self.line and self.rx_next_at is not None and im & (INT_RX | INT_OE):
+            need = max(self._rx_level() - len(self.rx), 1)
+            t = self.rx_next_at + (min(need, len(self.line)) - 1) * self.frame_bits() / self.line_baud
+        if self.rt_at is not None and im & INT_RT:
+            t = min(t, self.rt_at)
+        if self.tx and self.tx_head_done is not None and im & INT_TX and len(self.tx) > self._tx_level():
+            t = min(t, self.tx_head_done + (len(self.tx) - self._tx_level() - 1) / self.baud() * self.frame_bits())
+        return t
 
     def advance(self, now: float) -> None:
-        """Everything on the line up to chip time ``now``."""
-        while True:
-            t = self.next_event()
-            if t > now:
-                return
-            if t == self.tx_done_at:
-                self._tx_done(t)
-            elif t == self.rx_next_at:
-                self._rx_byte(t)
-            else:
-                self.rt_at = None
-                if self.rx:
-                    self.ris |= INT_RT
-
-    def _tx_done(self, t: float) -> None:
-        byte = self.tx.popleft()
-        before = len(self.tx) + 1
-        self.sink(bytes([byte ^ 0xFF if self._garbled() else byte]))
-        if before > self._tx_level() >= len(self.tx):
-            self.ris |= INT_TX
-        self.tx_done_at = t + self.frame_bits() / self.baud() if self.tx and self.baud() else None
-
-    def _rx_byte(self, t: float) -> None:
-        byte = self.line.popleft()
-        self.rx_next_at = t + self.frame_bits() / self.line_baud if self.line else None
-        if not self._on(CTL_RXE):
-            return  # receiver off: the byte is lost
-        if len(self.rx) >= self._fifo_depth():
-            self.ris |= INT_OE
-            return
-        self.rx.append(byte ^ 0xFF | DR_FE if self._garbled() else byte)
-        self.rt_at = t + 32 / self.line_baud
+        """Everything on the line up to chip time ``now``: bytes out to the PC (one sink
+        call), bytes in from the PC into the FIFO, the receive time-out."""
+        self._advanced = now
+        out = bytearray()
+        while self.tx and self.tx_head_done is not None and self.tx_head_done <= now:
+            t = self.tx_head_done
+            byte = self.tx.popleft()
+            out.append(byte ^ 0xFF if self._garbled() else byte)
+            if len(self.tx) + 1 > self._tx_level() >= len(self.tx):
+                self.ris |= INT_TX
+            b = self.baud()
+            self.tx_head_done = t + self.frame_bits() / b if self.tx and b else None
+        if out:
+            self.sink(bytes(out))
+        while self.line and self.rx_next_at is not None and self.rx_next_at <= now:
+            t = self.rx_next_at
+            byte = self.line.popleft()
+            self.rx_next_at = t + self.frame_bits() / self.line_baud if self.line else None
+            if not self._on(CTL_RXE):
+                continue  # receiver off: the byte is lost
+            if len(self.rx) >= self._fifo_depth():
+                self.ris |= INT_OE
+                continue
+            self.rx.append(byte ^ 0xFF | DR_FE if self._garbled() else byte)
+            self.rt_at = t + 32 / self.line_baud
+        if self.rt_at is not None and self.rt_at <= now:
+            self.rt_at = None
+            if self.rx:
+                self.ris |= INT_RT
 
     def _tx_level(self) -> int:
         return LEVELS[min(self.reg(IFLS) & 7, 4)] if self._fifo_depth() > 1 else 0
@@ -138,6 +150,8 @@ class Uart0(Peripheral):
 
     # ---------------------------------------------------------------- registers
     def read(self, off: int, size: int) -> int:
+        if self._advanced != self.chip.now:
+            self.advance(self.chip.now)
         if off == DR:
             if not self.rx:
                 return 0
@@ -158,11 +172,13 @@ class Uart0(Peripheral):
         return super().read(off, size)
 
     def write(self, off: int, size: int, value: int) -> None:
+        if self._advanced != self.chip.now:
+            self.advance(self.chip.now)
         if off == DR:
             if self._on(CTL_TXE) and len(self.tx) < self._fifo_depth():
                 self.tx.append(value & 0xFF)
-                if self.tx_done_at is None and self.baud():
-                    self.tx_done_at = self.chip.now + self.frame_bits() / self.baud()
+                if self.tx_head_done is None and self.baud():
+                    self.tx_head_done = self.chip.now + self.frame_bits() / self.baud()
             return
         if off == ICR:
             self.ris &= ~value
