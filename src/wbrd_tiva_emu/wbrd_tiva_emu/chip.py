@@ -1,11 +1,13 @@
 """One TM4C1294NCPDT: the firmware's ELF in flash under Unicorn (Thumb, M-class, a
 Cortex-M4 CPU model), 256 KB SRAM, the register models on the bus, and chip time.
 
-**Time.** ``now`` is chip time in seconds from power-on. Code that runs a whole Unicorn
-run (a busy loop, a hang) costs one system clock cycle per instruction (no flash wait
-states, no bus stalls); code that ends in WFI, a fault or a reset request within a run is
-counted as taking no time, except with ``trace=True`` (every instruction counted, slow:
-for tests that count instructions). A sleeping core (WFI) skips to the next event: the
+**Time.** ``now`` is chip time in seconds from power-on. An instruction costs one system
+clock cycle (no flash wait states, no bus stalls). Unicorn runs at most ``MAX_RUN``
+instructions at a time and says how many it ran only when it ran them all: a run that
+ends early (at WFI, a fault, a reset request, a register write that changes the clock or
+an interrupt) is counted as taking no time, so each stretch of work before a WFI is short
+by up to 4096 cycles (34 us at 120 MHz, 256 us at 16 MHz; a SysTick tick's work is ~360),
+except with ``trace=True`` (every instruction counted, slower: for tests that count them). A sleeping core (WFI) skips to the next event: the
 SysTick wrap, a UART line event, the watchdog's zero, the crystal or the PLL becoming ready.
 A run never goes past the next event, so interrupts are taken at their time.
 
@@ -59,7 +61,7 @@ from .watchdog import Watchdog0
 
 FLASH = (0x00000000, 0x100000)
 SRAM = (0x20000000, 0x40000)
-MAX_RUN = 200_000  # instructions per Unicorn run at most
+MAX_RUN = 4096  # instructions per Unicorn run at most: the most a run ending early can lose
 MASKED_RUN = 64  # instructions per run while an interrupt waits for PRIMASK to clear
 WFI = b"\x30\xbf"
 # QEMU's ARM exception numbers as Unicorn passes them to UC_HOOK_INTR (target/arm/cpu.h)
@@ -82,7 +84,8 @@ class Chip:
         self.faults: List[Tuple[float, str, int]] = []  # (t, what, pc)
         self.resets: List[Tuple[float, int]] = []  # (t, RESC bits of the cause)
         self.writes: List[Tuple[int, float, str, int, int]] = []  # trace: (instructions, t, periph, off, value)
-        self.on_reset: List[Callable[[], None]] = []
+        self.on_reset: List[Callable[[], None]] = []  # called after each reset
+        self.before_reset: List[Callable[[int], None]] = []  # called with the cause, before it
         self.icount = 0
         self.trace = trace
         self.sysctl = SysCtl(self, crystal_ok, pll_locks)
@@ -162,6 +165,8 @@ class Chip:
         """A chip reset: every register model to its reset state, the core from the vector
         table; RESC gains ``cause`` (power-on clears it first). SRAM keeps its contents
         except at power-on."""
+        for f in getattr(self, "before_reset", []):
+            f(cause)
         if cause & RESC_POR:
             self.sysctl.resc = 0
             self.uc.mem_write(SRAM[0], bytes(SRAM[1]))
@@ -172,6 +177,7 @@ class Chip:
         for r in range(A.UC_ARM_REG_R0, A.UC_ARM_REG_R12 + 1):
             self.uc.reg_write(r, 0)
         self.uc.reg_write(A.UC_ARM_REG_PRIMASK, 0)
+        self.uc.reg_write(A.UC_ARM_REG_XPSR, 1 << 24)  # thread mode, Thumb
         sp, pc = struct.unpack("<II", self.uc.mem_read(0, 8))
         self.uc.reg_write(A.UC_ARM_REG_SP, sp)
         self.uc.reg_write(A.UC_ARM_REG_LR, 0xFFFFFFFF)
@@ -212,6 +218,7 @@ class Chip:
             return
         lr = EXC_RETURN_HANDLER_MSP if self.scs.active else EXC_RETURN_THREAD_MSP
         self._write_entry((frame_sp, lr))
+        self.regs.write(A.UC_ARM_REG_IPSR, exc)  # handler mode: MRS IPSR reads the exception
         self.scs.pending.discard(exc)
         self.scs.active.append(exc)
         self.pc = self._vector(exc) | 1

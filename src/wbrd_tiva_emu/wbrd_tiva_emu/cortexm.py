@@ -2,8 +2,9 @@
 (SysTick, NVIC, SCB; ARMv7-M Architecture Reference Manual, B3) as a register model, and
 the exception layer Unicorn does not have: entry (the 8-word frame r0-r3, r12, lr, pc, xPSR
 pushed on the main stack, 8-byte aligned with xPSR bit 9 noting the padding; LR =
-EXC_RETURN 0xFFFFFFF9; PC = the vector) and return (a fetch from an EXC_RETURN address
-pops the frame).
+EXC_RETURN 0xFFFFFFF9, or 0xFFFFFFF1 nested; IPSR = the exception number; PC = the vector)
+and return (the branch to an EXC_RETURN address, which Unicorn raises as a CPU exception to
+the chip's interrupt hook, pops the frame, IPSR with it).
 
 Exceptions are taken between Unicorn runs (``chip.Chip`` ends a run at every timer or line
 event, at WFI, and at a fault), by priority: NMI -2, HardFault -1, the others from SHPR /
