@@ -113,6 +113,10 @@ class Chip:
         ]
         for addr, data in self.image.segments:
             self.uc.mem_write(addr, data)
+        flash = bytes(self.uc.mem_read(FLASH[0], max(a + len(d) for a, d in self.image.segments if a < FLASH[1])))
+        # where the core stops after a WFI in flash (every halfword that could be one: an
+        # address that is not an instruction boundary is never a PC)
+        self._after_wfi = {i + 2 for i in range(0, len(flash) - 1, 2) if flash[i : i + 2] == WFI}
         # CPU exceptions Unicorn raises (EXC_RETURN, undefined instruction, bad fetch) come
         # to this hook: an exception return is done inside the same Unicorn run
         self.uc.hook_add(UC_HOOK_INTR, self._intr_hook)
@@ -120,6 +124,7 @@ class Chip:
             self.uc.hook_add(UC_HOOK_CODE, self._count)
         self._stop = False
         self._stop_pc: Optional[int] = None
+        self._clock_changed = False
         self._cpu_exception: Optional[Tuple[int, int]] = None
         self._bus_fault: Optional[str] = None
         self.reset(RESC_POR)
@@ -159,6 +164,7 @@ class Chip:
 
     def clock_changed(self, old_hz: float, new_hz: float) -> None:
         self.stop_cpu()
+        self._clock_changed = True  # UART0 reconfigures once the new clock is in force
 
     # ---------------------------------------------------------------- reset
     def reset(self, cause: int) -> None:
@@ -313,6 +319,9 @@ class Chip:
             executed = self.icount - start
         else:
             executed = n if error is None and not self._stop and not self._at_wfi(pc) else 0
+        if self._clock_changed:
+            self._clock_changed = False
+            self.uart0.configure()
         if self._cpu_exception is not None:
             intno, at = self._cpu_exception
             self._fault(f"CPU exception {intno} ({CPU_EXCEPTIONS.get(intno, '?')})", at)
@@ -331,6 +340,8 @@ class Chip:
         return 4 if hw >> 11 in (0x1D, 0x1E, 0x1F) else 2
 
     def _at_wfi(self, pc: int) -> bool:
+        if pc < FLASH[1]:
+            return pc & ~1 in self._after_wfi
         try:
             return bytes(self.uc.mem_read((pc & ~1) - 2, 2)) == WFI
         except UcError:

@@ -59,26 +59,36 @@ class Uart0(Peripheral):
         self.rx_next_at: Optional[float] = None  # when the next byte of ``line`` lands
         self.rt_at: Optional[float] = None
         self._advanced = -1.0
+        self.configure()
 
     # ---------------------------------------------------------------- line timing
-    def frame_bits(self) -> int:
+    def configure(self) -> None:
+        """Recompute the line settings from LCRH, IBRD/FBRD, IFLS, CC and the clock (after a
+        write to one of them or a clock change): they are read at every byte."""
         lcrh = self.reg(LCRH)
-        return 1 + 5 + (lcrh >> 5 & 3) + (lcrh >> 1 & 1) + (2 if lcrh >> 3 & 1 else 1)
-
-    def baud(self) -> float:
+        self._bits = 1 + 5 + (lcrh >> 5 & 3) + (lcrh >> 1 & 1) + (2 if lcrh >> 3 & 1 else 1)
         div = self.reg(IBRD) + self.reg(FBRD) / 64
         clk = 16e6 if self.reg(CC) & 0xF == 5 else self.chip.sysctl.sysclk_hz
-        return clk / (16 * div) if div else 0.0
+        self._baud = clk / (16 * div) if div else 0.0
+        self._depth = FIFO if lcrh & (1 << 4) else 1
+        self._txl = LEVELS[min(self.reg(IFLS) & 7, 4)] if self._depth > 1 else 0
+        self._rxl = LEVELS[min(self.reg(IFLS) >> 3 & 7, 4)] if self._depth > 1 else 1
+        self._ok = bool(self._baud) and abs(self._baud / self.line_baud - 1) <= BAUD_TOLERANCE
+
+    def frame_bits(self) -> int:
+        return self._bits
+
+    def baud(self) -> float:
+        return self._baud
 
     def _garbled(self) -> bool:
-        b = self.baud()
-        if b and abs(b / self.line_baud - 1) <= BAUD_TOLERANCE:
+        if self._ok:
             return False
-        self.baud_faults.append((self.chip.now, b))
+        self.baud_faults.append((self.chip.now, self._baud))
         return True
 
     def _fifo_depth(self) -> int:
-        return FIFO if self.reg(LCRH) & (1 << 4) else 1
+        return self._depth
 
     def _on(self, bit: int) -> bool:
         ctl = self.reg(CTL)
@@ -137,16 +147,16 @@ class Uart0(Peripheral):
                 self.ris |= INT_RT
 
     def _tx_level(self) -> int:
-        return LEVELS[min(self.reg(IFLS) & 7, 4)] if self._fifo_depth() > 1 else 0
+        return self._txl
 
     def _rx_level(self) -> int:
-        return LEVELS[min(self.reg(IFLS) >> 3 & 7, 4)] if self._fifo_depth() > 1 else 1
+        return self._rxl
 
     def raw_status(self) -> int:
-        return self.ris | (INT_RX if len(self.rx) >= self._rx_level() else 0)
+        return self.ris | (INT_RX if len(self.rx) >= self._rxl else 0)
 
     def irq_line(self) -> bool:
-        return bool(self.raw_status() & self.reg(IM))
+        return bool(self.raw_status() & self.regs.get(IM, 0))
 
     # ---------------------------------------------------------------- registers
     def read(self, off: int, size: int) -> int:
@@ -186,3 +196,5 @@ class Uart0(Peripheral):
         if off in (FR, RIS, MIS):
             return
         super().write(off, size, value)
+        if off in (LCRH, IBRD, FBRD, IFLS, CC):
+            self.configure()
