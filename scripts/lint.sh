@@ -8,7 +8,8 @@ cd "$ROOT"
 bash scripts/setup.sh
 BIN="$ROOT/.venv/bin"
 PKGS=(src/wbrd_common/wbrd_common src/wbrd_control/wbrd_control src/wbrd_sim/wbrd_sim
-      src/wbrd_vision/wbrd_vision src/wbrd_bridge/wbrd_bridge src/wbrd_bag/wbrd_bag)
+      src/wbrd_vision/wbrd_vision src/wbrd_bridge/wbrd_bridge src/wbrd_bag/wbrd_bag
+      src/wbrd_tiva_emu/wbrd_tiva_emu)
 if [[ "${1:-}" == "--fix" ]]; then
   "$BIN/ruff" check --fix .
   "$BIN/ruff" format .

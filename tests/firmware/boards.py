@@ -300,7 +300,14 @@ class Tiva:
         need(TM4C_ELF.exists(), f"{TM4C_ELF} not built")
         link = tmp / "tiva"
         self.proc = subprocess.Popen(
-            [str(executable("wbrd_tiva_emu", "wbrd_tiva_emu")), "--elf", str(TM4C_ELF), "--link", str(link), *args],
+            [
+                str(executable("wbrd_tiva_emu", "wbrd_tiva_emu")),
+                "--elf",
+                str(TM4C_ELF),
+                "--link",
+                str(link),
+                *args,
+            ],
             stdout=subprocess.PIPE,
             text=True,
         )

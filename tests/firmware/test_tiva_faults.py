@@ -23,7 +23,6 @@ from wbrd_bridge.protocol import (
     stop_frame,
 )
 from wbrd_common import config as cfg
-
 from wbrd_tiva_emu.sysctl import RESC_SW, RESC_WDT0
 
 SAFE = {"pwm": [0] * 5, "dir": [0] * 5, "pumps": [1, 1]}

@@ -7,8 +7,8 @@ from __future__ import annotations
 from typing import List, Optional, Tuple
 
 from boards import TM4C_ELF, need
-from wbrd_bridge.protocol import Boot, FrameDecoder, Telemetry
 
+from wbrd_bridge.protocol import Boot, FrameDecoder, Telemetry
 from wbrd_tiva_emu.chip import Chip
 
 ESTOP = ("L", 2)  # the e-stop loop input (firmware/README.md, wiring)

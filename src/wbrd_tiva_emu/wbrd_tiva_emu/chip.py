@@ -46,14 +46,13 @@ from unicorn import (
 )
 from unicorn import arm_const as A
 
-from . import elf
+from . import elf, regs
 from .adc import Adc0
 from .cortexm import EXC_RETURN_HANDLER_MSP, EXC_RETURN_THREAD_MSP, HARDFAULT, NMI, Scs
 from .cups import Cups
 from .gpio import PORTS, GpioPort
 from .peripheral import Peripheral
 from .pwm import Pwm0
-from . import regs
 from .regs import Regs
 from .sysctl import RESC_POR, RESC_SW, RESC_WDT0, SysCtl
 from .uart import Uart0
@@ -66,8 +65,22 @@ MASKED_RUN = 64  # instructions per run while an interrupt waits for PRIMASK to 
 WFI = b"\x30\xbf"
 # QEMU's ARM exception numbers as Unicorn passes them to UC_HOOK_INTR (target/arm/cpu.h)
 EXCP_EXCEPTION_EXIT = 8
-CPU_EXCEPTIONS = {1: "undefined instruction", 3: "prefetch abort", 4: "data abort", 8: "EXC_RETURN in thread mode", 18: "no coprocessor", 19: "invalid state"}
-FRAME_REGS = [A.UC_ARM_REG_R0, A.UC_ARM_REG_R1, A.UC_ARM_REG_R2, A.UC_ARM_REG_R3, A.UC_ARM_REG_R12, A.UC_ARM_REG_LR]
+CPU_EXCEPTIONS = {
+    1: "undefined instruction",
+    3: "prefetch abort",
+    4: "data abort",
+    8: "EXC_RETURN in thread mode",
+    18: "no coprocessor",
+    19: "invalid state",
+}
+FRAME_REGS = [
+    A.UC_ARM_REG_R0,
+    A.UC_ARM_REG_R1,
+    A.UC_ARM_REG_R2,
+    A.UC_ARM_REG_R3,
+    A.UC_ARM_REG_R12,
+    A.UC_ARM_REG_LR,
+]
 ENTRY_REGS = [*FRAME_REGS, A.UC_ARM_REG_SP, A.UC_ARM_REG_XPSR]
 
 
@@ -83,7 +96,9 @@ class Chip:
         self.now = 0.0
         self.faults: List[Tuple[float, str, int]] = []  # (t, what, pc)
         self.resets: List[Tuple[float, int]] = []  # (t, RESC bits of the cause)
-        self.writes: List[Tuple[int, float, str, int, int]] = []  # trace: (instructions, t, periph, off, value)
+        self.writes: List[
+            Tuple[int, float, str, int, int]
+        ] = []  # trace: (instructions, t, periph, off, value)
         self.on_reset: List[Callable[[], None]] = []  # called after each reset
         self.before_reset: List[Callable[[int], None]] = []  # called with the cause, before it
         self.icount = 0
@@ -108,12 +123,16 @@ class Chip:
         self.uc.mem_map(FLASH[0], FLASH[1], UC_PROT_READ | UC_PROT_EXEC)
         self.uc.mem_map(SRAM[0], SRAM[1], UC_PROT_READ | UC_PROT_WRITE | UC_PROT_EXEC)
         self._mmio = [
-            regs.mmio_map(self.uc, p.base, p.size, functools.partial(self._read, p), functools.partial(self._write, p))
+            regs.mmio_map(
+                self.uc, p.base, p.size, functools.partial(self._read, p), functools.partial(self._write, p)
+            )
             for p in self.peripherals
         ]
         for addr, data in self.image.segments:
             self.uc.mem_write(addr, data)
-        flash = bytes(self.uc.mem_read(FLASH[0], max(a + len(d) for a, d in self.image.segments if a < FLASH[1])))
+        flash = bytes(
+            self.uc.mem_read(FLASH[0], max(a + len(d) for a, d in self.image.segments if a < FLASH[1]))
+        )
         # where the core stops after a WFI in flash (every halfword that could be one: an
         # address that is not an instruction boundary is never a PC)
         self._after_wfi = {i + 2 for i in range(0, len(flash) - 1, 2) if flash[i : i + 2] == WFI}

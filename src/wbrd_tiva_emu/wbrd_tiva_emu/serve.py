@@ -63,7 +63,9 @@ class PtyServer:
     def poll(self, max_wait: float = 0.01) -> None:
         chip = self.chip
         chip.run_until(self.host_now() + self.lead)
-        wait = max(0.0, min(chip.next_event() - self.lead - self.host_now(), max_wait)) if chip.sleeping else 0.0
+        wait = (
+            max(0.0, min(chip.next_event() - self.lead - self.host_now(), max_wait)) if chip.sleeping else 0.0
+        )
         r, _, _ = select.select([self.master], [], [], wait)
         if r:
             try:
@@ -102,7 +104,9 @@ def main(argv: List[str] | None = None) -> int:
             toggles[0] -= 1
             loop_open[0] = not loop_open[0]
             chip.gpio[ESTOP_PORT].external[ESTOP_PIN] = None if loop_open[0] else 0  # open: the pull-up
-            print(json.dumps({"t": round(chip.now, 6), "event": "estop_loop", "open": loop_open[0]}), flush=True)
+            print(
+                json.dumps({"t": round(chip.now, 6), "event": "estop_loop", "open": loop_open[0]}), flush=True
+            )
         server.poll()
         while faults < len(chip.faults):
             t, what, pc = chip.faults[faults]

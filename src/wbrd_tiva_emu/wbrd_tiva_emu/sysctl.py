@@ -71,9 +71,11 @@ def wait_states_needed(hz: float) -> Optional[int]:
 class SysCtl(Peripheral):
     name = "SYSCTL"
     base = 0x400FE000
-    known = {RIS, IMC, MISC, RESC, MOSCCTL, RSCLKCFG, MEMTIM0, PLLFREQ0, PLLFREQ1, PLLSTAT} | set(
-        RCGC.values()
-    ) | set(PR.values())
+    known = (
+        {RIS, IMC, MISC, RESC, MOSCCTL, RSCLKCFG, MEMTIM0, PLLFREQ0, PLLFREQ1, PLLSTAT}
+        | set(RCGC.values())
+        | set(PR.values())
+    )
 
     def __init__(self, chip, crystal_ok: bool = True, pll_locks: bool = True):
         self.chip = chip
@@ -193,7 +195,9 @@ class SysCtl(Peripheral):
         else:
             osc = value >> 20 & 0xF
             if self._source_running(osc):
-                self._set_clock(self._osc_hz(osc) / ((value >> 10 & 0x3FF) + 1), {0: "PIOSC", 3: "MOSC"}[osc], now)
+                self._set_clock(
+                    self._osc_hz(osc) / ((value >> 10 & 0x3FF) + 1), {0: "PIOSC", 3: "MOSC"}[osc], now
+                )
             else:
                 self.clock_faults.append((now, f"OSCSRC {osc} selected while it is not running"))
         self._check_timing(now)
@@ -216,5 +220,8 @@ class SysCtl(Peripheral):
         fws, ews = self.memtim_active & 0xF, self.memtim_active >> 16 & 0xF
         if need is None or fws < need or ews < need:
             self.timing_faults.append(
-                (now, f"{self.sysclk_hz / 1e6:.1f} MHz with FWS {fws}, EWS {ews} in force (TI's table: {need})")
+                (
+                    now,
+                    f"{self.sysclk_hz / 1e6:.1f} MHz with FWS {fws}, EWS {ews} in force (TI's table: {need})",
+                )
             )

@@ -112,7 +112,9 @@ class Uart0(Peripheral):
         if self.rt_at is not None and im & INT_RT:
             t = min(t, self.rt_at)
         if self.tx and self.tx_head_done is not None and im & INT_TX and len(self.tx) > self._tx_level():
-            t = min(t, self.tx_head_done + (len(self.tx) - self._tx_level() - 1) / self.baud() * self.frame_bits())
+            t = min(
+                t, self.tx_head_done + (len(self.tx) - self._tx_level() - 1) / self.baud() * self.frame_bits()
+            )
         return t
 
     def advance(self, now: float) -> None:
