@@ -141,9 +141,15 @@ class Chip:
         self.uc.hook_add(UC_HOOK_INTR, self._intr_hook)
         if trace:
             self.uc.hook_add(UC_HOOK_CODE, self._count)
+        else:  # (with trace, every instruction's time is counted: no sleeping inside a run)
+            for a in sorted(self._after_wfi):
+                self.uc.hook_add(UC_HOOK_CODE, self._wfi_hook, begin=a - 2, end=a - 2)
         self._stop = False
         self._stop_pc: Optional[int] = None
         self._clock_changed = False
+        self._in_run = self._slept = self._wfi_parked = False
+        self._reset_due = 0
+        self._limit = 0.0
         self._cpu_exception: Optional[Tuple[int, int]] = None
         self._bus_fault: Optional[str] = None
         self.reset(RESC_POR)
@@ -318,18 +324,59 @@ class Chip:
         self.uart0.advance(t)
         self.cups.advance(dt)
         if reset:
-            self.reset(RESC_WDT0)
+            if self._in_run:  # inside Unicorn (the WFI hook): reset once the run has ended
+                self._reset_due = RESC_WDT0
+                self.uc.emu_stop()
+            else:
+                self.reset(RESC_WDT0)
+
+    def _wfi_hook(self, uc, address: int, size: int, user_data) -> None:
+        """A WFI about to execute: sleep to the next event and take the interrupt it brings
+        inside this Unicorn run (no restart per SysTick tick); leave the run (the WFI still
+        to execute) when the next event lies beyond the run's time limit."""
+        if self._reset_due or self._stop:
+            return
+        if not self._wake():
+            t_next = self.next_event()
+            if t_next > self._limit:
+                self._wfi_parked = True
+                uc.emu_stop()
+                return
+            self._slept = True
+            self._advance_to(t_next)
+            if self._reset_due:
+                return
+        lines = self._lines()
+        primask = bool(self.regs.read(A.UC_ARM_REG_PRIMASK) & 1)
+        exc = self.scs.next_exception(primask, lines)
+        if exc is None:
+            return  # woken with the interrupt masked: WFI completes, the run stops after it
+        self.pc = (address + 2) | 1  # the return address: after the WFI
+        self._enter(exc)
+        self.regs.write(A.UC_ARM_REG_PC, self.pc)
 
     def _run(self, n: int) -> int:
         """At most ``n`` instructions from ``self.pc``; the number counted as executed."""
         self._stop, self._bus_fault, self._stop_pc, self._cpu_exception = False, None, None, None
+        self._slept = self._wfi_parked = False
         start = self.icount
         error: Optional[UcError] = None
+        self._in_run = True
         try:
             self.uc.emu_start(self.pc, 0xFFFFFFFF, 0, n)
         except UcError as e:
             error = e
+        finally:
+            self._in_run = False
         pc = self.regs.read(A.UC_ARM_REG_PC)
+        if self._reset_due:
+            cause, self._reset_due = self._reset_due, 0
+            self.reset(cause)
+            return 0
+        if self._wfi_parked:  # stopped before a WFI (the hook): it sleeps from here
+            self.pc = pc | 1
+            self.sleeping = True
+            return 0
         if self._stop_pc is not None and pc == self._stop_pc and not self._bus_fault:
             pc += self._insn_len(pc)
             self.uc.reg_write(A.UC_ARM_REG_PC, pc | 1)
@@ -337,7 +384,7 @@ class Chip:
         if self.trace:
             executed = self.icount - start
         else:
-            executed = n if error is None and not self._stop and not self._at_wfi(pc) else 0
+            executed = n if error is None and not (self._stop or self._slept or self._at_wfi(pc)) else 0
         if self._clock_changed:
             self._clock_changed = False
             self.uart0.configure()
@@ -383,6 +430,7 @@ class Chip:
         n = max(1, min(MAX_RUN, math.ceil((horizon - self.now) * hz)))
         if self.regs.read(A.UC_ARM_REG_PRIMASK) & 1 and self._wake():
             n = min(n, MASKED_RUN)
+        self._limit = t_end
         executed = self._run(n)
         self._advance_to(self.now + executed / hz)
 
