@@ -306,10 +306,10 @@ class Tiva:
                 str(TM4C_ELF),
                 "--link",
                 str(link),
+                "--unpaced-line",
                 *args,
             ],
-            stdout=subprocess.PIPE,
-            text=True,
+            stdout=subprocess.DEVNULL,
         )
         try:
             wait_for(link.exists, 30, what="wbrd_tiva_emu pty")

@@ -150,6 +150,7 @@ class Chip:
         self._in_run = self._slept = self._wfi_parked = False
         self._reset_due = 0
         self._limit = 0.0
+        self._parked_at: Optional[int] = None
         self._cpu_exception: Optional[Tuple[int, int]] = None
         self._bus_fault: Optional[str] = None
         self.reset(RESC_POR)
@@ -215,6 +216,7 @@ class Chip:
         self.uc.reg_write(A.UC_ARM_REG_PC, pc)
         self.pc = pc | 1
         self.sleeping = False
+        self._parked_at = None
         self.locked_up = False
         for f in self.on_reset:
             f()
@@ -234,7 +236,14 @@ class Chip:
             self.scs.pending.add(NMI)
         return lines
 
+    def _unpark(self) -> None:
+        """A wake-up of a core parked before its WFI: the WFI has completed."""
+        if self._parked_at is not None:
+            self.pc = (self._parked_at + 2) | 1
+            self._parked_at = None
+
     def _enter(self, exc: int) -> None:
+        self._unpark()
         uc = self.uc
         *regs, sp, xpsr = self._read_entry()
         frame_sp = (sp - 32) & ~7
@@ -288,6 +297,7 @@ class Chip:
         """Make the next instruction fetch come from ``address`` (a corrupted PC)."""
         self.pc = address | 1
         self.sleeping = False
+        self._parked_at = None
 
     def _take_exceptions(self) -> None:
         lines = self._lines()
@@ -317,6 +327,7 @@ class Chip:
     def _advance_to(self, t: float) -> None:
         dt = t - self.now
         if dt <= 0:
+            self.uart0.advance(self.now)  # events due now (the unpaced line's time-out)
             return
         self.scs.systick_advance(dt)
         reset = self.wdt0.advance(dt)
@@ -376,6 +387,7 @@ class Chip:
         if self._wfi_parked:  # stopped before a WFI (the hook): it sleeps from here
             self.pc = pc | 1
             self.sleeping = True
+            self._parked_at = pc & ~1
             return 0
         if self._stop_pc is not None and pc == self._stop_pc and not self._bus_fault:
             pc += self._insn_len(pc)
@@ -425,6 +437,7 @@ class Chip:
             self._advance_to(max(horizon, self.now))
             if self.sleeping and self._wake():
                 self.sleeping = False
+                self._unpark()
             return
         hz = self.sysctl.sysclk_hz
         n = max(1, min(MAX_RUN, math.ceil((horizon - self.now) * hz)))

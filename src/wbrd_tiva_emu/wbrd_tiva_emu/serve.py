@@ -5,7 +5,8 @@ the same serial face as the LaunchPad's debug-USB port, the QEMU board and
 runs the chip in real time: chip time follows the host's clock, at most 3 ms ahead of it
 (so that a frame exchange runs without a host wake-up per byte; a host too slow for the
 firmware's work makes it lag). Between the PC and the
-UART the line runs at 115200 baud (8N1: 87 us a byte), as the real one does.
+UART the line runs at 115200 baud (8N1: 87 us a byte), as the real one does
+(``--unpaced-line``: at once, as QEMU's UART).
 
     wbrd_tiva_emu --elf firmware/build/tm4c1294/wbrd_fw.elf --link /tmp/wbrd_tiva
 
@@ -82,8 +83,14 @@ def main(argv: List[str] | None = None) -> int:
     ap.add_argument("--link", default="", help="create this symlink to the pty slave")
     ap.add_argument("--dead-crystal", action="store_true", help="the 25 MHz crystal never starts")
     ap.add_argument("--pll-never-locks", action="store_true", help="the PLL never reports lock")
+    ap.add_argument(
+        "--unpaced-line",
+        action="store_true",
+        help="bytes cross the line at once (as QEMU's UART), not at 115200 baud",
+    )
     a = ap.parse_args(argv)
     chip = Chip(a.elf, crystal_ok=not a.dead_crystal, pll_locks=not a.pll_never_locks)
+    chip.uart0.paced = not a.unpaced_line
     loop_open = [False]
     chip.gpio[ESTOP_PORT].external[ESTOP_PIN] = 0  # the loop closed: run
 

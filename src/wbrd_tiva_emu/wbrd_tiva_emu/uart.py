@@ -13,6 +13,10 @@ receives its bitwise complement and DR reads it with FE set (``baud_faults``).
 RX interrupt at the IFLS level, RT after 32 bit times without a new byte, TX when the
 FIFO drains to its IFLS level, OE when a byte arrives at a full FIFO (the byte is lost).
 
+``paced = False`` (an unpaced line, as QEMU's UART is): bytes cross the line at once,
+the PC's entering the RX FIFO as soon as it has room, the UART's leaving as they are
+written (the TX FIFO never fills); the FIFO levels, time-out and baud check still apply.
+
 Not modelled: break, 9-bit mode, modem lines, DMA, high-speed (HSE) mode, loopback."""
 
 from __future__ import annotations
@@ -41,9 +45,10 @@ class Uart0(Peripheral):
     irq = 5
     known = {DR, RSR, FR, ILPR, IBRD, FBRD, LCRH, CTL, IFLS, IM, RIS, MIS, ICR, CC}
 
-    def __init__(self, chip, line_baud: float = 115200.0):
+    def __init__(self, chip, line_baud: float = 115200.0, paced: bool = True):
         self.chip = chip
         self.line_baud = line_baud
+        self.paced = paced
         self.sink: Callable[[bytes], None] = lambda b: None
         self.line: Deque[int] = deque()  # bytes the PC sent, not yet in the FIFO
         self.baud_faults: List[Tuple[float, float]] = []  # (t, UART baud) of garbled bytes
@@ -97,8 +102,18 @@ class Uart0(Peripheral):
     def feed(self, data: bytes) -> None:
         """Bytes from the PC onto the line (they reach the FIFO one frame time apart)."""
         self.line.extend(data)
+        if not self.paced:
+            self._fill()
+            return
         if self.rx_next_at is None and self.line:
             self.rx_next_at = self.chip.now + self.frame_bits() / self.line_baud
+
+    def _fill(self) -> None:
+        """Unpaced line: the PC's bytes enter the FIFO as soon as it has room."""
+        while self.line and self._on(CTL_RXE) and len(self.rx) < self._depth:
+            byte = self.line.popleft()
+            self.rx.append(byte ^ 0xFF | DR_FE if self._garbled() else byte)
+            self.rt_at = self.chip.now  # the time-out at once: nothing more is on its way
 
     def next_event(self) -> float:
         """The next time the firmware can see a change it is waiting for: the RX FIFO
@@ -106,6 +121,8 @@ class Uart0(Peripheral):
         level (only those the interrupt mask enables; the FIFOs are brought up to date
         lazily at every access, ``advance``)."""
         im, t = self.reg(IM), float("inf")
+        if not self.paced:
+            return self.rt_at if self.rt_at is not None and im & INT_RT else t
         if self.line and self.rx_next_at is not None and im & (INT_RX | INT_OE):
             need = max(self._rx_level() - len(self.rx), 1)
             t = self.rx_next_at + (min(need, len(self.line)) - 1) * self.frame_bits() / self.line_baud
@@ -121,6 +138,13 @@ class Uart0(Peripheral):
         """Everything on the line up to chip time ``now``: bytes out to the PC (one sink
         call), bytes in from the PC into the FIFO, the receive time-out."""
         self._advanced = now
+        if not self.paced:
+            self._fill()
+            if self.rt_at is not None and self.rt_at <= now:
+                self.rt_at = None
+                if self.rx:
+                    self.ris |= INT_RT
+            return
         out = bytearray()
         while self.tx and self.tx_head_done is not None and self.tx_head_done <= now:
             t = self.tx_head_done
@@ -168,6 +192,8 @@ class Uart0(Peripheral):
             if not self.rx:
                 return 0
             value = self.rx.popleft()
+            if not self.paced:
+                self._fill()
             if not self.rx:
                 self.ris &= ~INT_RT
             return value
@@ -187,6 +213,10 @@ class Uart0(Peripheral):
         if self._advanced != self.chip.now:
             self.advance(self.chip.now)
         if off == DR:
+            if not self.paced:
+                if self._on(CTL_TXE):
+                    self.sink(bytes([value & 0xFF ^ (0xFF if self._garbled() else 0)]))
+                return
             if self._on(CTL_TXE) and len(self.tx) < self._fifo_depth():
                 self.tx.append(value & 0xFF)
                 if self.tx_head_done is None and self.baud():
