@@ -447,6 +447,20 @@ class Chip:
         executed = self._run(n)
         self._advance_to(self.now + executed / hz)
 
+    def oversleep(self, t: float) -> bool:
+        """A sleeping core stays asleep to chip time ``t`` at once, events and all (the
+        real-time server's catch-up when the host fell behind): SysTick wraps meanwhile
+        collapse into one pending interrupt, as a pending bit does, so the firmware's
+        millisecond count loses them; the peripherals' own time (WDT0, the line) runs on.
+        False (and nothing done) when the core is not sleeping."""
+        if not self.sleeping or t <= self.now:
+            return False
+        self._advance_to(t)
+        if self.sleeping and self._wake():
+            self.sleeping = False
+            self._unpark()
+        return True
+
     def run_until(self, t_end: float, until: Optional[Callable[[], bool]] = None) -> bool:
         """Run to chip time ``t_end`` or until ``until()`` holds (True then)."""
         while self.now < t_end:

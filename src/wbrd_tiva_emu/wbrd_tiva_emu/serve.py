@@ -3,8 +3,9 @@ under Unicorn with the register model of this package, its UART0 on a pseudo-ter
 the same serial face as the LaunchPad's debug-USB port, the QEMU board and
 ``wbrd_board_emulator``. Prints ``PTY <path>`` (and makes ``--link`` a symlink to it), then
 runs the chip in real time: chip time follows the host's clock, at most 3 ms ahead of it
-(so that a frame exchange runs without a host wake-up per byte; a host too slow for the
-firmware's work makes it lag). Between the PC and the
+(so that a frame exchange runs without a host wake-up per byte); when a busy host leaves it
+more than 5 ms behind, the next sleep of the core is stretched to catch up (the firmware
+loses those SysTick ticks, as QEMU's guest does: its time runs slow, never fast). Between the PC and the
 UART the line runs at 115200 baud (8N1: 87 us a byte), as the real one does
 (``--unpaced-line``: at once, as QEMU's UART).
 
@@ -33,6 +34,10 @@ ESTOP_PORT, ESTOP_PIN = "L", 2
 # chip time may run this far ahead of the host's: a frame exchange on the line (2.8 ms) runs
 # in one burst instead of one host wake-up per byte, each late on a busy host
 LEAD_S = 0.003
+# ... and fall this far behind it before a sleeping core's sleep is stretched to catch up
+# (``Chip.oversleep``: the firmware loses those SysTick ticks, as QEMU's guest does on a
+# busy host; its time then runs slow, never fast)
+MAX_LAG_S = 0.005
 
 
 class PtyServer:
@@ -51,6 +56,7 @@ class PtyServer:
             os.symlink(self.path, link)
         chip.uart0.sink = self._send
         self.t0 = time.monotonic() - chip.now
+        self.overslept = 0.0  # s of chip time slept through to catch up with the host
 
     def _send(self, data: bytes) -> None:
         try:
@@ -63,6 +69,9 @@ class PtyServer:
 
     def poll(self, max_wait: float = 0.01) -> None:
         chip = self.chip
+        lag = self.host_now() - chip.now
+        if lag > MAX_LAG_S and chip.oversleep(self.host_now() - MAX_LAG_S / 2):
+            self.overslept += lag - MAX_LAG_S / 2
         chip.run_until(self.host_now() + self.lead)
         wait = (
             max(0.0, min(chip.next_event() - self.lead - self.host_now(), max_wait)) if chip.sleeping else 0.0
