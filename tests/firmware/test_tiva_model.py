@@ -7,7 +7,6 @@ must-be-one bits and a switch to an unlocked PLL are recorded."""
 from tiva_host import TivaHost
 
 from wbrd_bridge.protocol import CLOCK_OK, RESET_FAULT, RESET_POWER_ON, Boot
-
 from wbrd_tiva_emu.sysctl import RESC_SW
 
 # arm-none-eabi-as -mthumb:
