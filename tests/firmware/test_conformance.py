@@ -1,11 +1,14 @@
 """ONE conformance suite for every face of the board: the Python board core
-(wbrd_board_emulator on a pty) and the C firmware in QEMU (lm3s6965evb on a pty). Same
+(wbrd_board_emulator on a pty), the C firmware in QEMU (lm3s6965evb on a pty) and the
+TM4C1294 image itself under the instruction-set emulator (wbrd_tiva_emu on a pty). Same
 frames, same expected telemetry, same timings (the rules: wbrd_bridge/board.py).
 
 Timings are measured in board time: QEMU's image reports its own millisecond count after
 each telemetry (``Link.clock_on``, a test-build frame), so its watchdog and seal times are
 held to 10 % of spec whatever the host's load; the Python board's clock is the host's, so
-there host time (pty latency included) bounds them from below only."""
+there host time (pty latency included) bounds them from below only, as for the TM4C1294
+image, whose chip clock follows the host's (at most 3 ms ahead, slower when the host is
+busy)."""
 
 import statistics
 import time
