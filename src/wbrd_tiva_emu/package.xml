@@ -9,6 +9,7 @@
 
   <exec_depend>python3-unicorn</exec_depend>
   <exec_depend>wbrd_bridge</exec_depend>
+  <exec_depend>wbrd_common</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -28,12 +28,9 @@ ALLOWED: Dict[Tuple[str, str], str] = {
         "the behaviour under test: a controller that answers 0.15 s late (the twin must wait)"
     ),
 }
-# whole files, with the reason: tests/firmware belongs to the firmware issue, which replaces
-# its host-time bounds with board-time ones (telemetry ticks); remove the entry when it lands
-ALLOWED_FILES: Dict[str, str] = {
-    "tests/firmware/test_conformance.py": "host-time seal / watchdog lower bounds, board-time bounds to come",
-    "tests/firmware/boards.py": "the boards' pty readers (the firmware issue's)",
-}
+# whole files, with the reason (none: the firmware suite waits on the board's answers and
+# bounds its times in board time)
+ALLOWED_FILES: Dict[str, str] = {}
 
 
 def _is_clock_call(node: ast.AST) -> bool:

@@ -196,26 +196,47 @@ def test_estop_latch_and_reset(board):
     assert t.duty == (40, 0, 0, 0, 0) and t.pumps == (0, 1)
 
 
+def _until(board, make, pred, tries: int = 40):
+    """Exchange ``make(seq)`` frames (seq counting up) until the board's state meets ``pred``;
+    returns (state, next seq). A condition, not a wait: the e-stop input is sampled every
+    1 ms tick and debounced over 5 ticks, so its change shows in the board's answers within a
+    few exchanges (each exchange reads for 20 ms); ``tries`` bounds the loop."""
+    seq = make.start
+    for _ in range(tries):
+        t = board.exchange(make(seq))
+        seq += 1
+        if pred(t):
+            return t, seq
+    raise AssertionError(f"the board never met the condition in {tries} exchanges")
+
+
+class _Frames:
+    def __init__(self, start, **kw):
+        self.start, self.kw = start, kw
+
+    def __call__(self, seq):
+        return cmd(seq, **self.kw)
+
+
 def test_estop_button_latches_until_released_and_reset(board):
-    """The board's e-stop input (emulator: SIGUSR2; QEMU: its gamepad key on PF1,
-    pressed over QMP) latches the e-stop; a reset while it is pressed leaves it latched. The
-    input is sampled every 1 ms tick: each change is given 50 ms before the next frame."""
+    """The board's e-stop input (emulator: SIGUSR2; QEMU: its gamepad key on PF1, pressed
+    over QMP; the TM4C image: the normally-closed loop on PL2 opened) latches the e-stop; a
+    reset while it is pressed leaves it latched; once released it stays latched until the
+    PC resets it."""
     board.exchange(stop_frame(1))
     t = board.exchange(cmd(2, (40, 0, 0, 0, 0), (0, 1)))
     assert t.duty == (40, 0, 0, 0, 0) and not t.estop
     board.estop_button(True)
-    time.sleep(0.05)
-    t = board.exchange(cmd(3, (40, 0, 0, 0, 0), (0, 1)))
-    assert t.estop and t.duty == (0,) * 5 and t.pumps == (1, 1) and t.seq == 3
-    t = board.exchange(cmd(4, enable=False, estop_reset=True))  # accepted, but the input holds it
-    assert t.estop and t.seq == 4 and t.rejected == 0
+    t, seq = _until(board, _Frames(3, duty=(40, 0, 0, 0, 0), pumps=(0, 1)), lambda t: t.estop)
+    assert t.duty == (0,) * 5 and t.pumps == (1, 1) and t.seq == seq - 1
+    t = board.exchange(cmd(seq, enable=False, estop_reset=True))  # accepted, but the input holds it
+    assert t.estop and t.seq == seq and t.rejected == 0
     board.estop_button(False)
-    time.sleep(0.05)
-    t = board.exchange(cmd(5, (40, 0, 0, 0, 0), (0, 1)))
-    assert t.estop and t.duty == (0,) * 5 and t.seq == 5  # released: still latched
-    t = board.exchange(cmd(6, enable=False, estop_reset=True))
-    assert not t.estop and t.seq == 6
-    t = board.exchange(cmd(7, (40, 0, 0, 0, 0), (0, 1)))
+    t = board.exchange(cmd(seq + 1, (40, 0, 0, 0, 0), (0, 1)))
+    assert t.estop and t.duty == (0,) * 5 and t.seq == seq + 1  # released: still latched
+    # the reset clears it once the released input has passed its debounce
+    t, seq = _until(board, _Frames(seq + 2, enable=False, estop_reset=True), lambda t: not t.estop)
+    t = board.exchange(cmd(seq, (40, 0, 0, 0, 0), (0, 1)))
     assert t.duty == (40, 0, 0, 0, 0) and t.pumps == (0, 1) and not t.estop
 
 
