@@ -120,7 +120,17 @@ def test_bridge_drives_the_board_through_a_pty(domain, ros, tmp_path):
             ros.spin,
             "bridge subscription and its activation frame\n" + bridge.log(),
         )
-        n0 = len([a for a in applied if "seq" in a])
+        # the bridge's reader (volatile: nothing written before it matched reaches it) can match
+        # this writer seconds after this side sees it (a lost discovery announcement waits
+        # for the next): probe until the board applies one of our actuations
+        probe = [1, 1, 1, 1, 1]
+
+        def probe_applied():
+            cmd.publish(wros.actuation_msg(wros.sec_to_stamp(0.5), probe, (1, 0)))
+            return any(a.get("enable") and a["duty"] == probe for a in applied)
+
+        wait_for(probe_applied, 30, ros.spin, "the bridge to forward an actuation\n" + bridge.log())
+        n_all, n0 = len(applied), len([a for a in applied if "seq" in a])
         sent = []
         for k in range(20):  # 20 actuations at the graph's 20 Hz
             duty = [10 + k, -20, 30, -40, 255]
@@ -130,12 +140,13 @@ def test_bridge_drives_the_board_through_a_pty(domain, ros, tmp_path):
             while time.monotonic() < end:
                 ros.spin(0.01)
         wait_for(
-            lambda: len([a for a in applied if a.get("enable")]) >= 20,
+            lambda: len([a for a in applied[n_all:] if a.get("enable") and a["duty"] != probe]) >= 20,
             10,
             ros.spin,
             "the board to apply 20 frames",
         )
         frames = [a for a in applied if "seq" in a][n0:]
+        frames = [f for f in frames if f["duty"] != probe]  # a probe still in flight
         on = [i for i, f in enumerate(frames) if f["enable"]]
         # exactly one enabled frame per actuation, in order; anything else is a safe frame
         # (idle keep-alive, or the command time-out when this process stalls under load)

@@ -13,7 +13,8 @@ bridge tests and hardware-free sessions:
 **Joint model** (``--joint-states``; for bring-up, which needs the joint angles the real
 robot's camera measures): the emulator also stands in for the robot's joints and its camera
 (:class:`JointPlant`) and publishes ``joint_states`` every control period (stamped with the
-wall clock) through ``emulator_camera_node``. Options to drill a bring-up: ``--reverse 2,4``
+wall clock) through ``emulator_camera_node``, a process of its own so that a slow DDS write
+never stalls the board's loop (its watchdog is 250 ms). Options to drill a bring-up: ``--reverse 2,4``
 (those motors wired reversed: the board's positive duty turns them negative) and
 ``--dead-zone 0,0,0,20,12`` (counts per joint, or one value: below it a motor gets no
 voltage, as in the twin's ``wbrd_sim.motor``).
