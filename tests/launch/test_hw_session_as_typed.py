@@ -6,6 +6,7 @@ parallel test runs do not meet) applies to both. Before, the graph picked a rand
 and the controller never heard the emulator's joint_states."""
 
 import os
+import signal
 import subprocess
 
 import pytest
@@ -40,20 +41,36 @@ def test_emulator_started_by_hand_meets_the_hw_graph(tmp_path):
         stderr=subprocess.DEVNULL,
         env=env,
     )
+    log = tmp_path / "graph.out"
+    graph = None
     try:
         wait_for(link.exists, 20, what="emulator pty")
-        r = subprocess.run(
-            ["bash", str(SCRIPT), "hw", "--port", str(link), "--measurement", "joint_states", "--start"]
-            + ["--no-record", "--duration", "25", "--log-dir", str(tmp_path / "logs")],
-            capture_output=True,
-            text=True,
-            timeout=120,
-            env=env,
+        with open(log, "w") as sink:  # a file: a full pipe would block the script
+            graph = subprocess.Popen(
+                ["bash", str(SCRIPT), "hw", "--port", str(link), "--measurement", "joint_states", "--start"]
+                + ["--no-record", "--log-dir", str(tmp_path / "logs")],
+                stdout=sink,
+                stderr=subprocess.STDOUT,
+                text=True,
+                env=env,
+            )
+        # the flat joint model never reaches the reference: the first phase ends in the Ts
+        # time-out (a safe stop, its reason checked below); then the user's Ctrl-C ends it
+        wait_for(
+            lambda: "-> safe_stop" in log.read_text() or graph.poll() is not None,
+            90,
+            what="the controller's safe stop",
         )
+        graph.send_signal(signal.SIGINT)
+        rc = graph.wait(60)
     finally:
+        if graph is not None and graph.poll() is None:
+            graph.kill()
+            graph.wait(30)
         emu.terminate()
         emu.wait(10)
-    out = r.stdout + r.stderr
+    out = log.read_text()
+    assert rc == 130, out[-3000:]  # stopped by the Ctrl-C, not by a node's exit
     assert f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}" in out, out[-2000:]
     assert "other processes join this graph with: export ROS_DOMAIN_ID=" in out
     # the controller heard the emulator: the gait started on its first measurement, and the
