@@ -161,3 +161,24 @@ def test_decoder_fuzz_100k_streams():
 def test_stop_frame_is_the_rearm_frame():
     (c,) = FrameDecoder().feed(stop_frame(200))
     assert c == Command(200, (0,) * 5, (1, 1), False, False, False, 0)
+
+
+def test_boot_frame_says_which_resets_a_lab_must_look_at():
+    from wbrd_bridge import protocol as pr
+
+    for cause in (
+        pr.RESET_POWER_ON,
+        pr.RESET_EXTERNAL,
+        pr.RESET_SOFTWARE,
+        pr.RESET_POWER_ON | pr.RESET_EXTERNAL,
+    ):
+        assert not pr.Boot(cause).alarming, hex(cause)
+    for cause in (
+        pr.RESET_WATCHDOG,
+        pr.RESET_FAULT,
+        pr.RESET_BROWN_OUT,
+        pr.RESET_POWER_ON | pr.RESET_WATCHDOG,
+    ):
+        assert pr.Boot(cause).alarming, hex(cause)
+    assert pr.Boot(pr.RESET_POWER_ON, clock=pr.CLOCK_NO_CRYSTAL).alarming
+    assert pr.Boot(pr.RESET_FAULT, 3).describe().startswith("reset cause: fault (exception 3")

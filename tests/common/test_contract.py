@@ -17,6 +17,17 @@ from wbrd_common import contract
 from wbrd_common.urdf import make_urdf
 
 
+def test_stamp_parts_has_1_ns_resolution_and_carries_a_rounded_up_second():
+    assert contract.stamp_parts(0.0) == (0, 0)
+    assert contract.stamp_parts(1.05) == (1, 50_000_000)
+    assert contract.stamp_parts(-0.25) == (-1, 750_000_000)  # builtin_interfaces: nanosec >= 0
+    # a fraction within half a nanosecond of the next second is that second (once: 2 -> 1.0)
+    assert contract.stamp_parts(2.9999999999) == (3, 0)
+    assert contract.stamp_time(2.9999999999) == 3.0
+    for k in range(0, 20000, 7):  # the 20 Hz stamps of a long run: read back within 1 ns
+        assert abs(contract.stamp_time(0.05 * k) - 0.05 * k) <= 1e-9
+
+
 def test_topics_types_and_qos_are_complete():
     for node, io in contract.NODE_IO.items():
         for t in io["pub"] + io["sub"]:

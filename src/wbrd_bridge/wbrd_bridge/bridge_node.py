@@ -56,19 +56,7 @@ from wbrd_interfaces.msg import BoardState
 
 from .link_health import Backoff, HealthConfig, LinkHealth
 from .params import BridgeParams
-from .protocol import (
-    CLOCK_OK,
-    RESET_EXTERNAL,
-    RESET_POWER_ON,
-    RESET_SOFTWARE,
-    Boot,
-    FrameDecoder,
-    ProtocolError,
-    Telemetry,
-    check_duty,
-    encode_command,
-    stop_frame,
-)
+from .protocol import Boot, FrameDecoder, ProtocolError, Telemetry, check_duty, encode_command, stop_frame
 
 EXIT_PORT = 1
 
@@ -285,11 +273,8 @@ class Bridge(LifecycleNode):
     def _on_boot(self, boot: Boot) -> None:
         """The board's boot frame (at its power-on and on every re-arm): log why it last
         reset; a watchdog, fault, brown-out or clock fault is a warning."""
-        benign = RESET_POWER_ON | RESET_EXTERNAL | RESET_SOFTWARE
         log = self.get_logger()
-        (log.info if boot.cause & ~benign == 0 and boot.clock == CLOCK_OK else log.warning)(
-            f"board {boot.describe()}"
-        )
+        (log.warning if boot.alarming else log.info)(f"board {boot.describe()}")
         self.board_boot = boot
 
     def _reopen(self, now: float) -> None:

@@ -175,6 +175,13 @@ class Boot:
     vector: int = 0  # exception number noted by the fault / watchdog handler, 0 = none
     clock: int = CLOCK_OK  # CLOCK_*
 
+    @property
+    def alarming(self) -> bool:
+        """A reset a lab must look at: a watchdog, fault or brown-out cause, or a clock fault
+        (power-on, the reset pin and a software reset are expected)."""
+        expected = RESET_POWER_ON | RESET_EXTERNAL | RESET_SOFTWARE
+        return bool(self.cause & ~expected) or self.clock != CLOCK_OK
+
     def describe(self) -> str:
         """One line for a log: the reset cause(s), the exception, the clock."""
         causes = [name for bit, name in RESET_NAMES.items() if self.cause & bit] or ["none reported"]

@@ -25,6 +25,7 @@ Conventions (also written in ``config/robot.yaml`` and the README):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Dict, Optional, Tuple
 
@@ -33,6 +34,24 @@ N_JOINTS = 5
 JOINT_NAMES: Tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, N_JOINTS + 1))
 DUTY_MAX = 255
 PUMP_REAR, PUMP_FRONT = 0, 1  # index of the rear / front end in (rear, front) pairs
+
+
+def stamp_parts(t: float) -> Tuple[int, int]:
+    """Time ``t`` (s) as builtin_interfaces/Time's (sec, nanosec): 1 ns resolution, nanosec
+    in [0, 1e9) (a fraction that rounds up to a whole second carries into sec). The one
+    conversion: ``wbrd_common.ros.sec_to_stamp``, the in-process runner and re-drive use it."""
+    sec = math.floor(t)
+    nsec = int(round((t - sec) * 1e9))
+    if nsec >= 1_000_000_000:
+        sec, nsec = sec + 1, nsec - 1_000_000_000
+    return int(sec), nsec
+
+
+def stamp_time(t: float) -> float:
+    """``t`` as a node reads it back from its stamp (``sec + nanosec * 1e-9``)."""
+    sec, nsec = stamp_parts(t)
+    return sec + nsec * 1e-9
+
 
 # Supervisor states published on `mode` (std_msgs/String, transient local).
 SUPERVISOR_STATES = ("idle", "a", "b", "switching", "safe_stop")

@@ -196,8 +196,8 @@ def stamp_to_sec(stamp) -> float:
 def sec_to_stamp(t: float):
     from builtin_interfaces.msg import Time
 
-    sec = math.floor(t)
-    return Time(sec=int(sec), nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+    sec, nanosec = contract.stamp_parts(t)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 # ---------------------------------------------------------------- Image helpers (no cv_bridge)

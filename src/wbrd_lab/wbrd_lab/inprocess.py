@@ -38,6 +38,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
 import numpy as np
 
 from wbrd_common import config as cfg
+from wbrd_common import contract
 from wbrd_control.controller import WbrdController
 from wbrd_control.loop import ControllerLoop
 from wbrd_control.params import load, override
@@ -98,13 +99,6 @@ class RunResult:
             "violations": self.violations,
             "wall_s": self.wall_s,
         }
-
-
-def _stamp_time(t: float) -> float:
-    """t through builtin_interfaces/Time as ``wros.sec_to_stamp`` / ``stamp_to_sec`` do."""
-    sec = math.floor(t)
-    nsec = int(round((t - sec) * 1e9)) % 1_000_000_000
-    return int(sec) + nsec * 1e-9
 
 
 def controller_params(
@@ -173,7 +167,7 @@ def run(
         for k in range(max_ticks):
             t = k * period
             q, _, _ = plant.joint_state()
-            tc = _stamp_time(t)
+            tc = contract.stamp_time(t)  # t through the stamp, as the node reads it
             if image:
                 y = np.asarray(
                     pipe.process(  # type: ignore[union-attr]  # (image mode: a pipeline)

@@ -48,6 +48,7 @@ from wbrd_bag.bag_reader import custom_data, mcap_files, node_parameters
 from wbrd_bag.bag_writer import BagWriter, qos_yaml
 from wbrd_bag.schema import message_definition
 from wbrd_common import config as cfg
+from wbrd_common import contract
 from wbrd_common.config import RobotConfig
 from wbrd_control.controller import WbrdController
 from wbrd_control.loop import ControllerLoop
@@ -101,8 +102,8 @@ def _stamp_s(msg) -> float:
 
 
 def _stamp_dict(t: float) -> dict:
-    sec = int(np.floor(t))
-    return {"sec": sec, "nanosec": int(round((t - sec) * 1e9)) % 1_000_000_000}
+    sec, nanosec = contract.stamp_parts(t)
+    return {"sec": sec, "nanosec": nanosec}
 
 
 def _positions(js) -> np.ndarray:
