@@ -4,6 +4,7 @@
     port: /dev/ttyUSB0           # serial device (or a pyserial URL); the graph script's --port
     baud: 115200
     direction_flip: [false, false, false, false, false]  # per joint: motor wired reversed (wbrd_bringup writes it)
+    duty_cap: 255                # counts, largest |duty| forwarded (and the board's run-time cap); config/profiles/first_walk.yaml lowers it
     autostart: true              # configure + activate on start (no lifecycle CLI on pip installs)
     command_timeout: 0.2         # s without an actuation -> safe frame (PWM 0, pumps holding); below the board's 0.25 s watchdog
     keepalive_period: 0.1        # s; idle: the safe frame is repeated this often, so the board's watchdog trips only on a fault

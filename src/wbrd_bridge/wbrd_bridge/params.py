@@ -17,6 +17,13 @@ class BridgeParams:
         "and in board/state (wbrd_bringup measures and writes it)",
         length=5,
     )
+    duty_cap: int = param(
+        "the largest |duty| the bridge forwards, also sent to the board as its run-time cap "
+        "(the first-walk profile lowers it; the board's build cap still applies)",
+        "counts",
+        ge=1,
+        le=255,
+    )
     autostart: bool = param("configure + activate at start (no lifecycle CLI on pip installs)")
     command_timeout: float = param("no command for this long -> safe frame", "s", gt=0.0, le=5.0)
     keepalive_period: float = param(
