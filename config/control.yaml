@@ -12,6 +12,8 @@
     auto_start: false            # start the gait on the first valid measurement
     exit_when_done: false        # exit 0 after `cycles`, exit 3 after a safe stop
     cycles: 3                    # gait cycles per start_gait (1 cycle = contraction + extension)
+    duty_cap: 255                # counts: the largest |duty| commanded (the law saturates here); config/profiles/first_walk.yaml lowers it
+    require_arm: false           # true: start_gait refused until ~/arm passes its preconditions (the hw and hil graphs set it)
     stale_limit: 0.5             # s on the steady clock without a valid measurement -> safe stop
     max_invalid_frames: 5        # consecutive NaN measurements tolerated (observer predicts)
     watchdog_period: 0.05        # s, steady-clock timer that checks for stale measurements
@@ -43,6 +45,15 @@
       overlap: 0.5               # s both pumps hold (controller holds the final pose) before release
       barrier_stop_deg: 2.0      # safe stop when a measured angle is this close to a Table 1 limit
       contact_required: true     # when `contact` reports the free end, it must be on the floor
+    arming:                      # ~/arm's preconditions (wbrd_control/arming.py); e-stop released and both cups sealed always
+      joint_margin_deg: 5.0      # deg: every measured angle this far inside its Table 1 limit
+      max_measurement_age: 0.25  # s since the last valid measurement (5 periods at 20 Hz)
+      max_board_state_age: 0.5   # s since the last board/state report (the board replies to every frame)
+    stall:                       # wbrd_control/stall.py: a joint at the cap that does not move -> safe stop naming it
+      enabled: true
+      duty_fraction: 0.9         # |duty| >= 0.9 x duty_cap counts as pushing at the cap ...
+      time: 1.0                  # s, for this long ...
+      min_motion_deg: 1.0        # deg, ... moving less than this
     hadrc:
       p: 0                       # disturbance chain order (0 = classic 3-state ESO: chosen, see README "Control quality")
       gain_design: bandwidth     # bandwidth | riccati

@@ -94,6 +94,10 @@
       viscous_scale: 1.0         # viscous friction only (times friction_scale)
       joint_backlash_deg: [0.0, 0.0, 0.0, 0.0, 0.0]   # per joint, added to backlash_deg
       joint_dead_zone: [0.0, 0.0, 0.0, 0.0, 0.0]      # per joint, counts, added to dead_zone
+      # A jammed gearbox (config/scenarios/jammed_joint.yaml): body joint jam_joint (1..5; 0 =
+      # none) is held where it is from sim time jam_time on, whatever its motor does.
+      jam_joint: 0
+      jam_time: 0.0              # s
       # Camera noise in degrees-equivalent (measurement: image): each frame draws the chain at
       # q + N(0, this) per joint (the markers jitter as if every angle were off by that), from
       # the measurement stream; the plant's state is put back exactly after the render.

@@ -15,6 +15,7 @@ setup(
         # once, here; every package reads it through wbrd_common.config.config_dir().
         ("share/" + package_name + "/config", glob("../../config/*.yaml") + glob("../../config/*.xml")),
         ("share/" + package_name + "/config/scenarios", glob("../../config/scenarios/*.yaml")),
+        ("share/" + package_name + "/config/profiles", glob("../../config/profiles/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -174,7 +174,14 @@ TOPICS: Dict[str, Topic] = {
             IMAGE,
             "optional vision overlay (markers, chain, angles)",
         ),
-        Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", QoSSpec(), "health"),
+        # health; the writers keep their last statuses for a late reader that asks for them
+        # (wbrd_ctl status answers at once), ordinary readers (the recorder, rqt) are volatile
+        Topic(
+            "/diagnostics",
+            "diagnostic_msgs/msg/DiagnosticArray",
+            QoSSpec("reliable", "transient_local", 5, reader_durability="volatile"),
+            "health",
+        ),
         Topic("/clock", "rosgraph_msgs/msg/Clock", CLOCK, "sim time from the twin"),
     )
 }

@@ -1,5 +1,6 @@
-"""The one scenario lookup: a twin scenario is a params file, given as a path or as a bare
-name in ``config/scenarios/`` (``.yaml`` optional).
+"""The one scenario (and profile) lookup: a twin scenario is a params file, given as a path or
+as a bare name in ``config/scenarios/`` (``.yaml`` optional); a profile (``--profile``, e.g.
+``first_walk``) is the same for ``config/profiles/``: a params file for every node it names.
 
 Pure (no rclpy): the launcher checks ``--scenario`` with it before any node starts, and the
 twin (``wbrd_sim.params``, the sim node's ``scenario`` parameter and ``~/load_scenario``)
@@ -29,14 +30,33 @@ def scenario_names(config: Optional[os.PathLike | str] = None) -> List[str]:
 def resolve_scenario(scenario: str, config: Optional[os.PathLike | str] = None) -> Path:
     """A path to an existing file, or a bare name looked up in ``config/scenarios/``
     (``.yaml`` optional). ConfigError naming the known scenarios otherwise."""
-    p = Path(scenario)
+    return _resolve("scenario", scenario, scenarios_dir(config))
+
+
+def profiles_dir(config: Optional[os.PathLike | str] = None) -> Path:
+    """``<config>/profiles``."""
+    return Path(config if config is not None else config_dir()) / "profiles"
+
+
+def profile_names(config: Optional[os.PathLike | str] = None) -> List[str]:
+    folder = profiles_dir(config)
+    return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
+
+
+def resolve_profile(profile: str, config: Optional[os.PathLike | str] = None) -> Path:
+    """As :func:`resolve_scenario`, in ``config/profiles/``."""
+    return _resolve("profile", profile, profiles_dir(config))
+
+
+def _resolve(kind: str, name: str, folder: Path) -> Path:
+    p = Path(name)
     if p.is_file():
         return p
-    folder = scenarios_dir(config)
-    for cand in (folder / scenario, folder / f"{scenario}.yaml"):
+    for cand in (folder / name, folder / f"{name}.yaml"):
         if cand.is_file():
             return cand
-    known = ", ".join(scenario_names(config)) or "none"
+    names = sorted(f.stem for f in folder.glob("*.yaml")) if folder.is_dir() else []
     raise ConfigError(
-        f"scenario file not found: '{scenario}' is neither a file nor a name in {folder}/ (known: {known})"
+        f"{kind} file not found: '{name}' is neither a file nor a name in {folder}/ "
+        f"(known: {', '.join(names) or 'none'})"
     )

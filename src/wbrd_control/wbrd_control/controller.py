@@ -41,6 +41,7 @@ import numpy as np
 from wbrd_common import contract
 from wbrd_common.config import ConfigError, RobotConfig
 
+from . import arming
 from . import gains as gains_mod
 from .eso import ExtendedStateObserver
 from .gait import GaitPlan, PhaseReference
@@ -55,7 +56,7 @@ from .params import ControllerParams
 from .supervisor import Supervisor, SupervisorConfig, Transition
 
 S = SupervisorState
-_IDLE, _SWITCHING = S.IDLE, S.SWITCHING
+_IDLE, _SWITCHING, _SAFE_STOP = S.IDLE, S.SWITCHING, S.SAFE_STOP
 _DEG = math.pi / 180.0
 
 
@@ -91,7 +92,7 @@ class WbrdController:
         self.params = c = params
         self.robot = robot
         self.period = robot.control_period
-        self.map = DutyMap(robot.motor)
+        self.map = DutyMap(robot.motor, c.duty_cap)
         self.gait = GaitPlan.from_params(c.gait)
         adaptive = c.adaptive and c.controller == "hadrc"
         try:
@@ -191,6 +192,9 @@ class WbrdController:
             return "e-stop latched: reset first"
         if self.sup.state is not _IDLE:
             return f"cannot start in state {self.sup.state}"
+        refusal = self.sup.not_armed()
+        if refusal:
+            return refusal
         n = self.params.cycles if cycles is None else int(cycles)
         if n < 1:
             return "cycles must be >= 1"
@@ -198,8 +202,25 @@ class WbrdController:
         return None
 
     def stop(self) -> Optional[str]:
+        """The operator's stop: a running gait ends in the supervisor's safe stop (duty 0, both
+        pumps holding; ``reset`` leaves it); idle stays idle and is disarmed."""
         self.pending_start = None
-        return self.sup.stop(self._t(), "stop requested")
+        if self.sup.state is _SAFE_STOP:
+            return None
+        if self.sup.active:
+            self.sup.fault(
+                self._t(), "stop requested: safe stop (duty 0, both pumps holding); reset to leave it"
+            )
+        else:
+            self.sup.armed = False
+        return None
+
+    def arm(self, inputs: arming.ArmInputs) -> Optional[str]:
+        """Arm when every precondition holds (wbrd_control.arming); else the failed ones, '; '-joined."""
+        fails = arming.failed(inputs, self.params.arming, self.robot.lower, self.robot.upper)
+        if fails:
+            return "; ".join(fails)
+        return self.sup.arm(self._t())
 
     def estop(self) -> None:
         self.pending_start = None

@@ -16,8 +16,12 @@ reporting its watchdog, e-stop or a fault while a gait runs, is a safe stop at t
 measurement. Ground-truth floor contact (``sim/contact``) is a twin-only diagnostic the
 controller does not use.
 
-Services (std_srvs/Trigger, private): ~/start_gait (``cycles`` cycles), ~/stop, ~/estop
-(latched), ~/reset. Parameters: config/control.yaml (``wbrd_controller``), typed by
+Services (std_srvs/Trigger, private): ~/arm (checks the preconditions of
+``wbrd_control.arming`` and names every one that fails), ~/start_gait (``cycles`` cycles;
+refused until armed where ``require_arm`` is set, as in the hw and hil graphs), ~/stop (a
+running gait ends in the supervisor's safe stop), ~/estop (latched), ~/reset. With
+``require_arm`` and ``auto_start`` (the graph script's ``--start``) the node arms itself at the
+first measurement where every precondition holds, then starts. Parameters: config/control.yaml (``wbrd_controller``), typed by
 ``wbrd_control.params.ControllerParams`` and declared with descriptors (a bad value exits 2
 naming the key, the file and the allowed range); with
 ``auto_start`` the gait starts on the first valid measurement; with ``exit_when_done`` the
@@ -70,6 +74,9 @@ class ControllerNode(Node):
         ]
         self.sealed = None  # (rear, front) from board/state; None until the first report
         self.board_alarm = ""  # the board reports watchdog / e-stop / fault
+        self.board_estop = False
+        self.board_state_steady: Optional[float] = None  # monotonic time of the last board/state
+        self._arm_refusal = ""  # auto-arm: the last refusal logged
         self._last_actuation = None
         self.last_mode = None
         self.last_pumps = None
@@ -77,6 +84,7 @@ class ControllerNode(Node):
         self.create_timer(p.watchdog_period, self._watchdog, clock=self.steady)
         self.create_timer(1.0, self._diagnostics, clock=self.steady)
         for name, cb in (
+            ("arm", self._srv_arm),
             ("start_gait", self._srv_start),
             ("stop", self._srv_stop),
             ("estop", self._srv_estop),
@@ -101,6 +109,8 @@ class ControllerNode(Node):
         self.sealed = (bool(msg.rear_sealed), bool(msg.front_sealed))
         flags = [n for n, v in (("watchdog", msg.watchdog), ("e-stop", msg.estop), ("fault", msg.fault)) if v]
         self.board_alarm = ", ".join(flags)
+        self.board_estop = bool(msg.estop)
+        self.board_state_steady = time.monotonic()
 
     def _on_joint_states(self, msg) -> None:
         """One measurement -> ``ControllerLoop.tick`` (the policy) -> publish its answer."""
@@ -110,6 +120,8 @@ class ControllerNode(Node):
             self.get_logger().error(f"bad joint_states: {exc}; treated as invalid")
             y = np.full(contract.N_JOINTS, np.nan)
         stamp = msg.header.stamp  # the actuation answers THIS stamp (contract)
+        if self.params.require_arm and self.loop.auto_start and not self.loop.started_once:
+            self._auto_arm()
         tick = self.loop.tick(
             wros.stamp_to_sec(stamp),
             y,
@@ -133,6 +145,21 @@ class ControllerNode(Node):
             xa, xhb, rho = tick.step.estimate
             self.pubs["estimate"].publish(wros.joint_state(stamp, xa, xhb, rho))
         self._log_exit()
+
+    def _arm(self) -> Optional[str]:
+        return self.loop.arm(
+            time.monotonic(), self.board_state_steady, self.sealed, self.board_alarm, self.board_estop
+        )
+
+    def _auto_arm(self) -> None:
+        """``--start`` with ``require_arm``: arm at the first measurement where every
+        precondition holds (a refusal is logged when it changes)."""
+        if self.core.sup.armed:
+            return
+        err = self._arm()
+        if err and err != self._arm_refusal:
+            self.get_logger().warning(f"auto start: not armed yet: {err}")
+        self._arm_refusal = err or ""
 
     def _watchdog(self) -> None:
         if self.loop.check_stale(time.monotonic()):
@@ -201,6 +228,7 @@ class ControllerNode(Node):
                     "invalid": self.loop.invalid,
                     "repeated": self.loop.repeated,
                     "estop_latched": sup.estop_latched,
+                    "armed": sup.armed,
                     "phases_left": sup.phases_left,
                     "last_transition": last,
                     "controller": self.params.controller,
@@ -218,6 +246,12 @@ class ControllerNode(Node):
             self._publish_actuation(None, None, pumps)
         return response
 
+    def _srv_arm(self, _req, response):
+        err = self._arm()
+        if err:
+            self.get_logger().warning(f"arm refused: {err}")
+        return self._reply(response, err, "armed: start_gait starts the gait")
+
     def _srv_start(self, _req, response):
         return self._reply(
             response,
@@ -226,7 +260,13 @@ class ControllerNode(Node):
         )
 
     def _srv_stop(self, _req, response):
-        return self._reply(response, self.core.stop(), "stopped: idle")
+        active = self.core.sup.active
+        err = self.core.stop()
+        if err is None and active:
+            self._publish_stop()
+        return self._reply(
+            response, err, "stopped: safe_stop (duty 0, both pumps holding)" if active else "idle: disarmed"
+        )
 
     def _srv_estop(self, _req, response):
         self.core.estop()

@@ -33,9 +33,10 @@ class DutyMap:
     limit, so the observer sees the torque the motor can actually give.
     """
 
-    def __init__(self, motor: MotorSection):
+    def __init__(self, motor: MotorSection, cap: Optional[float] = None):
         self.motor = m = DcMotor.from_params(motor)
-        self.duty_max = m.duty_max
+        # the largest |duty| commanded: the H-bridge's 255, or a lower cap (controller duty_cap)
+        self.duty_max = m.duty_max if cap is None else min(float(m.duty_max), float(cap))
         # duty_for_torque with the constants folded (every step)
         self._per_tau = m.resistance / (m.k_torque * m.volts_per_duty)
         self._per_rate = m.k_emf / m.volts_per_duty
@@ -50,7 +51,8 @@ class DutyMap:
         return self._per_tau * tau + self._per_rate * omega
 
     def saturate(self, duty) -> np.ndarray:
-        return self.motor.saturate(duty)
+        """Duty clipped to +-duty_max (the H-bridge's range, or the cap)."""
+        return np.minimum(np.maximum(duty, -self.duty_max), self.duty_max)
 
     def applied_torque(self, duty, omega) -> np.ndarray:
         """Output torque for an already saturated duty (|duty| <= duty_max)."""

@@ -16,9 +16,11 @@ and does, in this order, everything the node's ``joint_states`` callback used to
    (``floor``: a model's own ground truth instead, the planar simulation's);
 6. an exception in the step (bad input, a model failure) is a safe stop: duty 0 on every
    joint, the supervisor's pumps (both holding), and the loop keeps running;
-7. the duty rounded to counts (half to even, ``numpy.rint``) and clipped to
-   +-``contract.DUTY_MAX``: what the actuation carries;
-8. the exit decision (``exit_when_done``): gait done (idle after its phases) -> 0, safe
+7. the duty rounded to counts (half to even, ``numpy.rint``) and clipped to the controller's
+   ``duty_cap`` (at most ``contract.DUTY_MAX``): what the actuation carries;
+8. the stall guard (``wbrd_control.stall``) on that duty and the measured angles while a gait
+   runs: a trip is a safe stop at this measurement (duty 0, both pumps holding);
+9. the exit decision (``exit_when_done``): gait done (idle after its phases) -> 0, safe
    stop -> 3.
 
 Callers: ``controller_node`` (DDS), the in-process runner and re-drive (``wbrd_lab``) and the
@@ -35,8 +37,10 @@ import numpy as np
 
 from wbrd_common import contract
 
+from .arming import ArmInputs
 from .controller import StepResult, WbrdController
 from .modes import SupervisorState
+from .stall import StallGuard
 from .supervisor import Transition
 
 EXIT_DONE, EXIT_SAFE_STOP = 0, 3  # process exit codes (a configuration error exits 2)
@@ -70,9 +74,10 @@ class Tick:
     repeated: bool = False
 
 
-def to_counts(duty) -> np.ndarray:
-    """Duty in counts as the actuation carries it: rounded half to even, within +-DUTY_MAX."""
-    m = contract.DUTY_MAX
+def to_counts(duty, cap: float = contract.DUTY_MAX) -> np.ndarray:
+    """Duty in counts as the actuation carries it: rounded half to even, within +-cap
+    (at most DUTY_MAX)."""
+    m = min(float(cap), contract.DUTY_MAX)
     return np.clip(np.rint(np.asarray(duty, float)), -m, m)
 
 
@@ -99,6 +104,8 @@ class ControllerLoop:
         self.last: Optional[Tick] = None
         self._last_t: Optional[float] = None
         self.exit: Optional[Exit] = None
+        self.stall = StallGuard(core.params.stall, core.map.duty_max)
+        self.last_valid_y: Optional[np.ndarray] = None  # the last all-finite measurement (arm checks)
 
     def tick(
         self,
@@ -127,6 +134,8 @@ class ControllerLoop:
                 sup.last_valid_steady = _steady(steady)  # the sensor is alive
             return Tick(t, self.last.duty, self.last.pumps, sup.state, None, (), repeated=True)
         self._last_t = t
+        if finite:
+            self.last_valid_y = y
         if t == 0.0 and self.count > 0 and clock is not None:
             t = clock()  # an unstamped source: the reference clock is the caller's
         ntr = len(sup.transitions)
@@ -143,15 +152,60 @@ class ControllerLoop:
             sup.fault(t, f"controller step failed: {exc}")
             res, error = None, repr(exc)
         if res is not None:
-            duty, pumps = to_counts(res.duty), tuple(int(v) for v in res.pumps)
+            duty, pumps = to_counts(res.duty, core.map.duty_max), tuple(int(v) for v in res.pumps)
             self.count += 1
             self.invalid += not finite
+            seen = np.asarray(res.estimate[0], float) if res.estimate is not None else y
+            duty, pumps = self._stall_check(t, duty, pumps, seen)
         else:
             duty, pumps = np.zeros(contract.N_JOINTS), tuple(int(v) for v in sup.pumps)
         out = Tick(t, duty, pumps, sup.state, res, tuple(sup.transitions[ntr:]), error)
         self.last = out
         self.decide_exit()
         return out
+
+    def _stall_check(self, t, duty, pumps, y):
+        """The stall guard while a gait runs (a trip: safe stop, duty 0, the supervisor's pumps)."""
+        sup = self.core.sup
+        if not sup.active:
+            self.stall.reset()
+            return duty, pumps
+        reason = self.stall.update(t, duty, y)
+        if reason is None:
+            return duty, pumps
+        sup.fault(t, reason)
+        self.stall.reset()
+        return np.zeros(contract.N_JOINTS), tuple(int(v) for v in sup.pumps)
+
+    def arm(
+        self,
+        steady: Optional[float] = None,
+        board_state_steady: Optional[float] = None,
+        sealed: Optional[Sequence[bool]] = None,
+        alarm: str = "",
+        board_estop: bool = False,
+    ) -> Optional[str]:
+        """The arm step (``wbrd_control.arming``) on what this loop has seen and what the
+        caller knows of the board (``board_state_steady``: the steady time of its last report);
+        None when armed, else every failed precondition."""
+        sup = self.core.sup
+        now = _steady(steady)
+        age = (
+            None
+            if sup.last_valid_steady is None or self.last_valid_y is None
+            else now - sup.last_valid_steady
+        )
+        inputs = ArmInputs(
+            state=sup.state.value,
+            estop_latched=sup.estop_latched,
+            measurement=self.last_valid_y,
+            measurement_age=age,
+            board_state_age=None if board_state_steady is None else now - board_state_steady,
+            board_alarm=alarm,
+            board_estop=board_estop,
+            sealed=None if sealed is None else (bool(sealed[0]), bool(sealed[1])),
+        )
+        return self.core.arm(inputs)
 
     def check_stale(self, steady: Optional[float] = None) -> bool:
         """The steady-clock watchdog between measurements (True: it tripped, a safe stop)."""

@@ -63,6 +63,35 @@ class SupervisorParams:
 
 
 @dataclass(frozen=True)
+class ArmingParams:
+    """The arm step's preconditions (``~/arm``; wbrd_control.arming): what must hold before
+    a gait may start where ``require_arm`` is set (the hw and hil graphs)."""
+
+    joint_margin_deg: float = param(
+        "every measured angle at least this far inside its Table 1 limit", "deg", ge=0.0, le=45.0
+    )
+    max_measurement_age: float = param(
+        "the last valid measurement at most this old (steady clock)", "s", gt=0.0, le=10.0
+    )
+    max_board_state_age: float = param(
+        "the last board/state report at most this old (steady clock)", "s", gt=0.0, le=10.0
+    )
+
+
+@dataclass(frozen=True)
+class StallParams:
+    """The stall guard (wbrd_control.stall): a joint pushing at the duty cap that does not move
+    -> safe stop naming the joint (a jammed gearbox, an obstacle), long before Ts."""
+
+    enabled: bool = param("the stall guard is on")
+    duty_fraction: float = param("|duty| >= this x duty_cap counts as pushing at the cap", gt=0.0, le=1.0)
+    time: float = param("pushing at the cap for this long ...", "s", gt=0.0, le=60.0)
+    min_motion_deg: float = param(
+        "... while the measured angle moves less than this -> safe stop", "deg", gt=0.0, le=45.0
+    )
+
+
+@dataclass(frozen=True)
 class HadrcParams:
     """H-ADRC law (eq. 23), observer (eq. 17, 21), barrier (eq. 29-30), adaptation (eq. 48)."""
 
@@ -153,6 +182,16 @@ class ControllerParams:
     auto_start: bool = param("start the gait on the first valid measurement")
     exit_when_done: bool = param("exit 0 after `cycles`, exit 3 after a safe stop")
     cycles: int = param("gait cycles per start_gait (1 cycle = 2 phases)", ge=1, le=10000)
+    duty_cap: int = param(
+        "the largest |duty| the controller commands (the law saturates here and the observer "
+        "is fed the capped duty); config/profiles/first_walk.yaml lowers it",
+        "counts",
+        ge=1,
+        le=contract.DUTY_MAX,
+    )
+    require_arm: bool = param(
+        "start_gait is refused until ~/arm has checked the preconditions (the hw and hil graphs set it)"
+    )
     stale_limit: float = param(
         "no valid measurement for this long on the steady clock -> safe stop", "s", gt=0.0, le=60.0
     )
@@ -178,6 +217,8 @@ class ControllerParams:
     )
     gait: GaitParams = section("gait reference")
     supervisor: SupervisorParams = section("hybrid supervisor")
+    arming: ArmingParams = section("the arm step's preconditions")
+    stall: StallParams = section("stall guard")
     hadrc: HadrcParams = section("H-ADRC law and observer")
     baseline: BaselineParams = section("PD / PID baselines")
     certificate: CertificateParams = section("gain certificate")
@@ -189,7 +230,19 @@ _ROBOT_SECTIONS = frozenset(f.name for f in dataclasses.fields(RobotParams))
 # Keys added after bags were first recorded, with the value that reproduces what the
 # controller did before the key existed: a bag's recorded parameters lack them, and re-drive
 # (wbrd_lab.redrive) fills them from here, not from today's defaults.
-BEFORE_KEY_EXISTED: Dict[str, Any] = {"hadrc.error_source": "measurement", "executor": "single"}
+BEFORE_KEY_EXISTED: Dict[str, Any] = {
+    "hadrc.error_source": "measurement",
+    "executor": "single",
+    "duty_cap": contract.DUTY_MAX,
+    "require_arm": False,
+    "arming.joint_margin_deg": 5.0,
+    "arming.max_measurement_age": 0.5,
+    "arming.max_board_state_age": 1.0,
+    "stall.enabled": False,
+    "stall.duty_fraction": 0.9,
+    "stall.time": 1.0,
+    "stall.min_motion_deg": 1.0,
+}
 
 
 def with_missing_keys(values: Mapping[str, Any]) -> Tuple[Dict[str, Any], List[str]]:

@@ -22,6 +22,9 @@ safe_stop hold both; a holds the rear, b the front.
 * Stale: no valid measurement for ``stale_limit`` s on the STEADY clock -> safe_stop (a dead
   twin freezes sim time, so the reference clock cannot be used for this).
 * E-stop: safe_stop, latched until ``reset``; ``reset`` also leaves any other safe_stop.
+* Arm (``require_arm``, the hw and hil graphs): a start is refused until :meth:`arm` (its
+  preconditions are ``wbrd_control.arming``'s); any safe stop, a stop and the end of a gait
+  disarm, so every start needs its own arm.
 * Every transition is recorded with its reason (and handed to a log callback).
 
 Times ``t`` are on the reference clock (measurement stamps, sim time under use_sim_time);
@@ -63,6 +66,7 @@ class SupervisorConfig:
     stale_limit: float
     contact_required: bool
     max_invalid_frames: int
+    require_arm: bool = False
 
     @classmethod
     def from_params(cls, p: ControllerParams) -> SupervisorConfig:
@@ -75,6 +79,7 @@ class SupervisorConfig:
             stale_limit=p.stale_limit,
             contact_required=s.contact_required,
             max_invalid_frames=p.max_invalid_frames,
+            require_arm=p.require_arm,
         )
 
 
@@ -92,11 +97,14 @@ class Supervisor:
     invalid_frames: int = 0
     completed: bool = False  # the last start_gait finished all its phases
     free_pump_on: bool = False  # the phase's reference is final: the free cup's pump is on
+    armed: bool = False  # require_arm: arm() passed since the last stop / safe stop / gait end
     transitions: List[Transition] = field(default_factory=list)
 
     # ------------------------------------------------------------------ helpers
     def _go(self, t: float, new: SupervisorState, reason: str) -> Transition:
         tr = Transition(float(t), self.state, new, reason)
+        if new is not self.state and new in (S.IDLE, S.SAFE_STOP):
+            self.armed = False
         self.state = new
         self.transitions.append(tr)
         if self.log_cb:
@@ -141,12 +149,29 @@ class Supervisor:
         return self.state in ACTIVE
 
     # ------------------------------------------------------------------ commands
+    def not_armed(self) -> Optional[str]:
+        """The refusal of a start that needs an arm first, else None."""
+        if self.cfg.require_arm and not self.armed:
+            return "not armed: arm first (wbrd_ctl arm, or the controller's ~/arm service)"
+        return None
+
+    def arm(self, t: float) -> Optional[str]:
+        """Arm (the caller has checked the preconditions); refused outside idle."""
+        if self.state is not S.IDLE or self.estop_latched:
+            return f"cannot arm in state {self.state}" + (" (e-stop latched)" if self.estop_latched else "")
+        self.armed = True
+        self.note(t, "armed: preconditions hold; start_gait may start a gait")
+        return None
+
     def start(self, t: float, first: Anchor, phases: int) -> Optional[str]:
         """Start a gait of ``phases`` phases; returns an error string if refused."""
         if self.estop_latched:
             return "e-stop latched: reset first"
         if self.state is not S.IDLE:
             return f"cannot start in state {self.state}"
+        refusal = self.not_armed()
+        if refusal:
+            return refusal
         if phases < 1:
             return "cycles must be >= 1"
         if first not in (Anchor.REAR, Anchor.FRONT):

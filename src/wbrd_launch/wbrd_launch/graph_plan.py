@@ -117,6 +117,13 @@ def _controller(o: GraphOptions) -> Params:
     return _opt("controller", o.controller) + _opt("cycles", o.cycles)
 
 
+def _armed_start(o: GraphOptions) -> Params:
+    """hw and hil: nothing moves before an arm (``require_arm``); ``--start`` is the operator's
+    arm + start given on the command line (the controller arms itself at the first measurement
+    where every precondition holds, then starts)."""
+    return ["require_arm:=true"] + (["auto_start:=true"] if o.start else [])
+
+
 def _str(key: str, value: Optional[str]) -> Params:
     """A string parameter, quoted as YAML (a regex like ``[ab]`` must not become a list)."""
     import json
@@ -179,9 +186,7 @@ GRAPH_MODES: Dict[str, GraphMode] = {
             "the real robot: bridge to the TIVA board on --port, camera on --video-device",
             (
                 RECORDER,
-                NodeRule(
-                    "wbrd_controller", lambda o: _controller(o) + (["auto_start:=true"] if o.start else [])
-                ),
+                NodeRule("wbrd_controller", lambda o: _controller(o) + _armed_start(o)),
                 NodeRule(
                     "wbrd_camera",
                     lambda o: ["source:=v4l2"] + _opt("device", o.video_device),
@@ -202,9 +207,7 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                 NodeRule(
                     "wbrd_controller",
                     lambda o: (
-                        _controller(o)
-                        + (["auto_start:=true"] if o.start else [])
-                        + [f"exit_when_done:={_flag(o.exit_when_done)}"]
+                        _controller(o) + _armed_start(o) + [f"exit_when_done:={_flag(o.exit_when_done)}"]
                     ),
                 ),
                 NodeRule("wbrd_camera", lambda o: ["source:=topic"]),

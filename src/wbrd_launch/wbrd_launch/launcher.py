@@ -64,8 +64,8 @@ options:
                               checked by --dry-run: config/bridge.yaml's port is printed then);
                               hil: where the twin links its pty (default: a fresh /tmp path)
   --video-device DEV          hw: V4L2 camera (default: config/vision.yaml)
-  --start                     hw, hil: start the gait on the first valid measurement (otherwise
-                              call the service /wbrd/wbrd_controller/start_gait)
+  --start                     hw, hil: arm and start the gait at the first measurement where the
+                              arm preconditions hold (otherwise: wbrd_ctl arm, then wbrd_ctl start)
   --bag DIR                   replay: bag folder (required in replay mode)
   --rate R                    replay: playback speed factor (default: as recorded)
   --loop                      replay: start again at the end
@@ -80,6 +80,9 @@ options:
                               topic:NAME[=N] or node:NAME[=all]; the recorder is always waited for
   --foxglove                  also start the live Foxglove bridge (ws://127.0.0.1:8765)
   --foxglove-port PORT        its port (default: config/recorder.yaml)
+  --profile NAME|FILE         a profile: a params file in config/profiles/ (first_walk: duty cap
+                              100 at the controller, the bridge and the board, 1.5x slower gait,
+                              Ts 8 s, one cycle); given before any --params, which win over it
   --params FILE               extra params file for every node (repeatable; --params-file,
                               as in ros2 run, is the same); key sections "/**/<node name>:"
                               since the nodes run in namespace /wbrd
@@ -120,6 +123,7 @@ _VALUED = (
     "--controller",
     "--cycles",
     "--scenario",
+    "--profile",
     "--measurement",
     "--port",
     "--video-device",
@@ -229,6 +233,11 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
     for f in params:
         if not os.path.isfile(f):
             raise UsageError(f"params file '{f}' does not exist")
+    if val.get("--profile") is not None:
+        try:
+            params.insert(0, str(scenarios.resolve_profile(val["--profile"], config).resolve()))
+        except cfg.ConfigError as exc:
+            raise UsageError(str(exc)) from None
     domain = val.get("--domain", env.get("ROS_DOMAIN_ID") or None)
     if domain is not None and not (WHOLE.match(domain) and int(domain) <= 232):
         raise UsageError("--domain must be 0..232")

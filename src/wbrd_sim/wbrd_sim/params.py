@@ -138,6 +138,13 @@ class ErrorParams:
     joint_dead_zone: Tuple[float, ...] = param(
         "per-joint dead zone added to dead_zone", "counts", ge=0.0, le=255.0, length=5
     )
+    jam_joint: int = param(
+        "a jammed gearbox: this body joint (1..5) is held where it is from jam_time on; 0 = none",
+        "",
+        ge=0,
+        le=5,
+    )
+    jam_time: float = param("sim time the jam_joint jams at", "s", ge=0.0)
     camera_noise_deg: float = param(
         "image measurement: the chain is drawn with N(0, this) on every joint "
         "(marker jitter in degrees-equivalent; the plant is put back exactly)",

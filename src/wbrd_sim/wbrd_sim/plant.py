@@ -100,6 +100,8 @@ class Plant:
         self.pulse_time = e.pulse_time
         self.pulse_joint = e.pulse_joint
         self.pulse_value = e.pulse_value
+        self.jam_joint = e.jam_joint - 1  # body index, -1 = none
+        self.jam_time = e.jam_time
         pp = cfg.plant.pump
         self.contact_threshold = pp.contact_threshold
         self.pump_max_force = pp.max_force
@@ -252,6 +254,7 @@ class Plant:
             self.vacuum[k] = self.vacuum_level
             self._sealed_flag[k] = True
         self._set_friction_motors()
+        self.jammed = False
         self.x0 = self._mid_x()
 
     def _set_friction_motors(self) -> None:
@@ -262,6 +265,19 @@ class Plant:
             pb.VELOCITY_CONTROL,
             targetVelocities=[0.0] * 5,
             forces=[f] * 5,
+            physicsClientId=self.cid,
+        )
+
+    def _jam(self) -> None:
+        """``errors.jam_joint`` jams: a zero-velocity motor far stronger than any motor torque
+        holds it (a seized gearbox), from this physics step until the next reset."""
+        self.jammed = True
+        pb.setJointMotorControl2(
+            self.body,
+            self.joints[self.jam_joint],
+            pb.VELOCITY_CONTROL,
+            targetVelocity=0.0,
+            force=1000.0,  # N m: ~100x the motors' stall torque
             physicsClientId=self.cid,
         )
 
@@ -331,6 +347,8 @@ class Plant:
             pb.stepSimulation(physicsClientId=c)
             self.step_count += 1
             self.t = self.step_count * dt
+            if self.jam_joint >= 0 and not self.jammed and self.t >= self.jam_time:
+                self._jam()
             if check_seal:
                 self._check_seals()
             self._update_vacuum()
