@@ -37,7 +37,7 @@ def _imports(path: Path):
 
 def _is_node_side(path: Path) -> bool:
     return path.name.endswith("_node.py") or (
-        path.parent.name in ("wbrd_common",) and path.name in ("ros.py", "ros_params.py")
+        path.parent.name in ("wbrd_common",) and path.name in ("ros.py", "ros_params.py", "ros_operator.py")
     )
 
 

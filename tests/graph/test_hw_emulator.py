@@ -5,8 +5,9 @@ real pty) and for the robot's joints and camera (its joint model publishes ``joi
 graph's recorder, controller and bridge, with no camera node.
 
 The emulator's joint model lies flat on the floor, which stops every angle at 0, so it cannot
-follow a gait: the first phase must end in the Ts safety time-out, a safe stop (PWM 0, both
-pumps holding) that the board applies."""
+follow a gait: a joint pushed at the duty cap does not move, and the first phase must end in
+the stall guard's safe stop (PWM 0, both pumps holding; before this guard existed, the Ts
+time-out 9 s into the phase) that the board applies."""
 
 import re
 import signal
@@ -73,9 +74,10 @@ def test_hw_graph_drives_the_emulated_board_until_the_safety_time_out(tmp_path, 
     assert "wbrd_camera" not in text  # no camera node: the emulator measures
     assert "ignored SIGINT" not in text, text[-3000:]
     ctrl = (tmp_path / "logs" / "wbrd_controller.log").read_text()
-    ts = cfg.load_node_params("wbrd_controller")["supervisor"]["ts"]
+    stall = cfg.load_node_params("wbrd_controller")["stall"]
     assert re.search(
-        rf"-> safe_stop at t=[0-9.]+: time-out: phase [ab] not settled within Ts = {ts:.2f} s", ctrl
+        rf"-> safe_stop at t=[0-9.]+: stall: joint_[1-5] at duty [+-]\d+ \(>= \d+ counts\) for {stall['time']:.2f} s",
+        ctrl,
     ), ctrl
     # the board drove the gait's duties, then the safe stop's: PWM 0, both pumps holding
     enabled = [a for a in applied if a.get("enable")]

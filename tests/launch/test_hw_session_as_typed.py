@@ -54,8 +54,8 @@ def test_emulator_started_by_hand_meets_the_hw_graph(tmp_path):
                 text=True,
                 env=env,
             )
-        # the flat joint model never reaches the reference: the first phase ends in the Ts
-        # time-out (a safe stop, its reason checked below); then the user's Ctrl-C ends it
+        # the flat joint model never reaches the reference: the first phase ends in the stall
+        # guard's safe stop (its reason checked below); then the user's Ctrl-C ends it
         wait_for(
             lambda: "-> safe_stop" in log.read_text() or graph.poll() is not None,
             90,
@@ -73,7 +73,7 @@ def test_emulator_started_by_hand_meets_the_hw_graph(tmp_path):
     assert rc == 130, out[-3000:]  # stopped by the Ctrl-C, not by a node's exit
     assert f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}" in out, out[-2000:]
     assert "other processes join this graph with: export ROS_DOMAIN_ID=" in out
-    # the controller heard the emulator: the gait started on its first measurement, and the
-    # flat joint model ended the first phase in the Ts time-out
-    assert "mode idle -> b" in out, out[-3000:]
-    assert "-> safe_stop" in out and "not settled within Ts" in out, out[-3000:]
+    # the controller heard the emulator: --start armed it and the gait started, and the flat
+    # joint model ended the first phase in the stall guard (a joint at the cap that never moves)
+    assert "armed: preconditions hold" in out and "mode idle -> b" in out, out[-3000:]
+    assert "-> safe_stop" in out and ": stall: joint_" in out, out[-3000:]

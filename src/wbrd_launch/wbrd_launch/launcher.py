@@ -12,6 +12,7 @@ import re
 import shlex
 import sys
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
@@ -19,7 +20,7 @@ from typing import Any, Dict, List, Optional, Sequence
 from wbrd_common import config as cfg
 from wbrd_common import scenarios
 
-from . import graph_plan, lifeline, scenario_list
+from . import bag_rescue, graph_plan, lifeline, scenario_list
 from .graph_plan import GraphOptions
 
 PROG_ENV = "WBRD_GRAPH_PROG"  # the wrapper script's name, for the usage text
@@ -362,17 +363,22 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     domain = s.domain if s.domain is not None else default_domain(s.mode)
     log_dir = Path(s.log_dir or tempfile.mkdtemp(prefix="wbrd_graph."))
     log_dir.mkdir(parents=True, exist_ok=True)
+    after_failure = {}
     if s.options.record:
+        bag_dir = Path(str(graph_plan.with_defaults(s.options, s.config).bag_dir))
         try:
-            Path(graph_plan.with_defaults(s.options, s.config).bag_dir).mkdir(parents=True, exist_ok=True)
+            bag_dir.mkdir(parents=True, exist_ok=True)
         except OSError:
             pass  # the recorder reports it in one line and acts on its on_failure option
+        since = time.time()
+        after_failure["wbrd_recorder"] = lambda: bag_rescue.rescue(bag_dir, since, sup.say)
     sup = ProcessSupervisor(
         nodes,
         graph_plan.graph_mode(s.mode).ends_run,
         node_env(s.config, domain),
         log_dir,
         duration=s.duration,
+        after_failure=after_failure,
     )
     sup.say(
         f"graph mode={s.mode} ROS_DOMAIN_ID={domain} namespace={graph_plan.contract.NAMESPACE} logs={log_dir}"

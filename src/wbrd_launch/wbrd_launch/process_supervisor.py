@@ -18,7 +18,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Callable, Dict, List, Optional, Sequence
 
 from .graph_plan import NodeLaunch
 
@@ -96,9 +96,13 @@ class ProcessSupervisor:
         env: Dict[str, str],
         log_dir: Path,
         duration: Optional[float] = None,
+        after_failure: Optional[Dict[str, Callable[[], object]]] = None,
     ):
         self.nodes, self.ends_run, self.env = list(nodes), tuple(ends_run), env
         self.log_dir, self.duration = Path(log_dir), duration
+        # node name -> what to do once everything has stopped, if that node did not end
+        # with exit 0 (the recorder: recover its bag)
+        self.after_failure = dict(after_failure or {})
         self.running: List[Running] = []
         self.signal: Optional[int] = None
         self._out_lock = threading.Lock()
@@ -178,6 +182,10 @@ class ProcessSupervisor:
         """Stop every started node, in start order reversed (twin or bridge first, recorder last)."""
         for r in reversed(self.running):
             self.stop(r)
+        for r in self.running:
+            action = self.after_failure.get(r.name)
+            if action is not None and r.proc.returncode != 0:
+                action()
         self.say(f"stopped; logs in {self.log_dir}")
 
     # -------------------------------------------------------------- the run

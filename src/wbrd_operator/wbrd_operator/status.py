@@ -1,5 +1,5 @@
 """What the operator console shows, from what it heard on the graph. Pure (no rclpy): the
-console (``ctl_cli``) fills a :class:`Snapshot` from the ``mode``, ``board/state`` and
+console (``ctl_node``) fills a :class:`Snapshot` from the ``mode``, ``board/state`` and
 ``/diagnostics`` topics and the graph's node list; this module turns it into the status
 report, the one-line ``watch`` status, a verdict, and the parameter listing.
 """

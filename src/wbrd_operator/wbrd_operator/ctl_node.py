@@ -20,7 +20,7 @@ The graph is found by its ROS domain and namespace, which the launcher prints at
 settings the launcher gives its nodes (localhost discovery, UDP, config/fastdds.xml) are the
 defaults here too; the environment wins. Exit codes: 0 done, 1 refused / failed / no graph,
 2 usage. An operation is the calls of ``wbrd_common.operator.OPERATIONS``, made by
-``wbrd_common.operator_calls`` (the Foxglove bridge makes the same ones).
+``wbrd_common.ros_operator`` (the Foxglove bridge makes the same ones).
 """
 
 from __future__ import annotations
@@ -140,7 +140,7 @@ class Console:
                 )
 
     def nodes(self) -> List[str]:
-        from wbrd_common.operator_calls import nodes_up
+        from wbrd_common.ros_operator import nodes_up
 
         return sorted(n for n in nodes_up(self.node, self.namespace) if not n.startswith("wbrd_ctl_"))
 
@@ -183,7 +183,7 @@ class Console:
 
     # ------------------------------------------------------------------ acting
     def operation(self, name: str, timeout: float, nodes: List[str]):
-        from wbrd_common.operator_calls import OperatorCalls
+        from wbrd_common.ros_operator import OperatorCalls
 
         def wait(future, t: float) -> bool:
             self.executor.spin_until_future_complete(future, timeout_sec=t)
