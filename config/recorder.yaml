@@ -34,3 +34,5 @@
     port: 8765                   # ws://127.0.0.1:8765 in Foxglove ("Open connection" > Foxglove WebSocket)
     topics: ""                   # regex on topic names to serve; empty = all
     discovery_period: 1.0        # s
+    call_timeout: 1.0            # s per ROS call of an operator service (/wbrd/operator/estop, ...)
+    param_timeout: 0.5           # s per node's parameter services (Foxglove getParameters)

@@ -87,3 +87,17 @@ class FoxgloveParams:
     discovery_period: float = param(
         "topics outside the contract are picked up this often", "s", gt=0.0, le=60.0
     )
+    call_timeout: float = param(
+        "an operator service (Foxglove Call Service: estop, reset, ...) waits this long for each "
+        "ROS service it calls (discovery included) before the operation fails as a time-out",
+        "s",
+        gt=0.0,
+        le=10.0,
+    )
+    param_timeout: float = param(
+        "reading the running nodes' parameters (Foxglove getParameters) waits this long for each "
+        "node's ~/list_parameters and ~/get_parameters; a node silent that long is left out",
+        "s",
+        gt=0.0,
+        le=10.0,
+    )
