@@ -20,6 +20,7 @@ if [[ $rc -eq 0 ]]; then
 elif [[ $rc -ne 1 ]]; then
   exit "$rc"                          # CI=true without the toolchain: a failure, not a skip
 fi
+bash scripts/setup_node.sh || { rc=$?; [[ $rc -eq 1 ]] || exit "$rc"; }   # Node.js + Foxglove's client (CI: required)
 unset _ROS_WHEELS_BOOTSTRAP_COMPLETE
 export FASTDDS_BUILTIN_TRANSPORTS=UDPv4 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export FASTRTPS_DEFAULT_PROFILES_FILE="$ROOT/config/fastdds.xml"   # writer heartbeat 0.1 s

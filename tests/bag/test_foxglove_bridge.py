@@ -3,44 +3,30 @@
 joint_states and receives a message it can decode; the repository's layout names our topics."""
 
 import json
-import socket
 import struct
 import time
 
 import numpy as np
 import pytest
 from websockets.sync.client import connect
+from ws_util import free_port, listening
 
 from graph_util import ROOT, NodeProcess, node_args, wait_for
 from wbrd_common import ros as wros
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.mark.graph
-def _listening(port: int) -> bool:
-    try:
-        socket.create_connection(("127.0.0.1", port), timeout=1).close()
-        return True
-    except OSError:
-        return False
-
-
 def test_websocket_client_receives_joint_states(domain, ros, tmp_path):
     from mcap_ros2._dynamic import generate_dynamic
 
-    port = _free_port()
+    port = free_port()
     node = NodeProcess(
         "wbrd_bag", "wbrd_foxglove", node_args("wbrd_foxglove", "-p", f"port:={port}"), domain, tmp_path
     )
     pub = wros.create_pub(ros.node, "joint_states")
     try:
         wait_for(lambda: pub.get_subscription_count() >= 1, 30, ros.spin, "bridge subscription")
-        wait_for(lambda: _listening(port), 20, what=f"the bridge listening on port {port}")
+        wait_for(lambda: listening(port), 20, what=f"the bridge listening on port {port}")
         ws = connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=5)
         with ws:
             channels = {}
