@@ -77,3 +77,33 @@ def test_layout_shows_our_topics():
         assert topic in text, topic
     kinds = {k.split("!")[0] for k in layout["configById"]}
     assert {"Plot", "Image", "StateTransitions", "RawMessages"} <= kinds
+
+
+def _leaves(node):
+    """The layout's panels, depth first (Foxglove draws a split's ``first`` left / on top)."""
+    if isinstance(node, str):
+        return [node]
+    return _leaves(node["first"]) + _leaves(node["second"])
+
+
+def test_layout_has_a_call_service_panel_per_operation_e_stop_first():
+    """One Call Service panel per operator operation (wbrd_common.operator.OPERATIONS), sending
+    ``{}`` to the service wbrd_foxglove advertises for it; the e-stop is the first panel drawn
+    (top left) and red; the live plots stay."""
+    from wbrd_bag.foxglove_services import service_name
+    from wbrd_common.operator import OPERATIONS
+
+    layout = json.loads((ROOT / "foxglove" / "wbrd_layout.json").read_text())
+    panels = {k: v for k, v in layout["configById"].items() if k.startswith("CallService!")}
+    assert sorted(p["serviceName"] for p in panels.values()) == sorted(
+        service_name("/wbrd", op) for op in OPERATIONS
+    )
+    for p in panels.values():
+        assert json.loads(p["requestPayload"]) == {} and p["buttonText"] and p["buttonTooltip"]
+    order = _leaves(layout["layout"])
+    assert set(order) == set(layout["configById"])  # every configured panel is placed, once
+    assert len(order) == len(set(order))
+    estop = layout["configById"][order[0]]
+    assert estop["serviceName"] == "/wbrd/operator/estop" and estop["buttonText"] == "E-STOP"
+    assert estop["buttonColor"] == "#d32f2f"
+    assert [p for p in order if p.startswith("Plot!joint")] == [f"Plot!joint{i}" for i in range(1, 6)]

@@ -7,7 +7,9 @@ the reset, reads the parameters and tries to set one; each effect is checked on 
 itself (the controller's ``mode``, the board's e-stop flag in ``board/state``), not only in the
 services' answers. ``arm`` is not used: it is the controller's newest service."""
 
+import json
 import os
+import shlex
 import shutil
 import signal
 import subprocess
@@ -26,6 +28,13 @@ SCRIPT = ROOT / "ros2_ws" / "wbrd_graph.sh"
 CLIENT = ROOT / "foxglove" / "client"
 
 
+DOC_COMMANDS = [
+    shlex.split(line)
+    for line in (ROOT / "docs" / "recording.md").read_text().splitlines()
+    if line.startswith("node foxglove/client/operator.mjs ")
+]
+
+
 def _need_client() -> str:
     """node on PATH and foxglove/client/node_modules installed, else a skip (a failure in CI)."""
     node = shutil.which("node")
@@ -40,6 +49,7 @@ def test_foxglove_client_estops_and_resets_the_hil_graph_and_reads_parameters(tm
     link = tmp_path / "tiva"
     out = open(tmp_path / "graph.out", "w")
     graph = client = None
+    doc_runs: List[dict] = []
     modes: List[str] = []
     boards: List[object] = []
     wros.create_sub(ros.node, "mode", lambda m: modes.append(m.data))
@@ -91,6 +101,17 @@ def test_foxglove_client_estops_and_resets_the_hil_graph_and_reads_parameters(tm
         )
         advance("reset")
         assert client.wait(60) == 0, said
+        # the docs' commands as typed (docs/recording.md, Foxglove), on this graph's port
+        for argv in DOC_COMMANDS:
+            r = subprocess.run(
+                [node, *(a.replace(":8765", f":{port}") for a in argv[1:])],
+                capture_output=True,
+                text=True,
+                cwd=ROOT,
+                timeout=120,
+            )
+            assert r.returncode == 0, (argv, r.stdout, r.stderr)
+            doc_runs.append(json.loads(r.stdout.splitlines()[-1]))
     finally:
         if client is not None and client.poll() is None:
             client.kill()
@@ -131,3 +152,12 @@ def test_foxglove_client_estops_and_resets_the_hil_graph_and_reads_parameters(tm
     assert refused["parameters"] == {"/wbrd/wbrd_controller.cycles": ctrl["cycles"]}, refused
     warnings = [s["message"] for s in report["statuses"] if s["level"] == 1]
     assert any("read-only" in m and "/wbrd/wbrd_controller.cycles" in m for m in warnings), report["statuses"]
+    # the docs' e-stop, then reset + parameters: each call answered ok
+    assert [[st["step"] for st in run["steps"]] for run in doc_runs] == [
+        ["call:estop"],
+        ["call:reset", "params"],
+    ]
+    for run in doc_runs:
+        for st in run["steps"]:
+            assert st.get("response", {"success": True})["success"] is True, st
+    assert doc_runs[1]["steps"][1]["parameters"]["/wbrd/wbrd_bridge.port"] == str(link)

@@ -100,6 +100,7 @@ PROGRAMS = {
     "python3",
     "setserial",
     "kill",
+    "node",
 }
 # Options whose value a command writes (or a pyserial URL / database address), not reads.
 WRITES = {
@@ -167,7 +168,7 @@ def test_every_command_in_a_block_runs_from_its_directory(doc, n, cwd, argv):
     for i, arg in enumerate(argv[1:], 1):
         if argv[i - 1] in WRITES or (program in ("bash", "sudo") and i == 1 and not _is_read_path(arg)):
             continue
-        if program in PROGRAMS and program not in ("bash", "source", "ros2", "make", "python3"):
+        if program in PROGRAMS and program not in ("bash", "source", "ros2", "make", "python3", "node"):
             continue
         if arg in OUTPUTS or arg.startswith(OUTPUT_DIRS):
             continue
