@@ -1,12 +1,10 @@
 """The Node.js gate (scripts/setup_node.sh, called by scripts/test.sh), tested like the firmware
 toolchain's (tests/common/test_ci_rules.py): without node and npm, and with no apt-get to
-install them, CI fails naming what is missing; outside CI it is a named skip; with them, the
-client's packages are installed from the committed lock file."""
+install them, CI fails naming what is missing; outside CI it is a named skip; the client's
+packages are pinned by the committed lock file and their folder is not in git."""
 
-import os
-import shutil
-import subprocess
-from pathlib import Path
+import pytest
+from gate_util import run_gate
 
 from graph_util import ROOT
 
@@ -14,31 +12,19 @@ GATE = ROOT / "scripts" / "setup_node.sh"
 TOOLS = ("bash", "dirname", "id", "cmp", "cp")  # what the gate calls, but neither node, npm nor apt-get
 
 
-def _gate(tmp_path: Path, **env: str) -> subprocess.CompletedProcess:
-    bin_dir = tmp_path / "bin"
-    bin_dir.mkdir()
-    for t in TOOLS:
-        found = shutil.which(t)
-        if found:
-            (bin_dir / t).symlink_to(found)
-    e = {k: v for k, v in os.environ.items() if k not in ("CI", "WBRD_NO_SKIPS")}
-    e.update(PATH=str(bin_dir), **env)
-    return subprocess.run(
-        [shutil.which("bash") or "/bin/bash", str(GATE)], capture_output=True, text=True, env=e, timeout=60
-    )
+FAILS = ("FAIL: CI requires Node.js and Foxglove's client; missing: node npm.", "bash scripts/setup_node.sh")
+SKIPS = ("Foxglove client tests are skipped", "(node npm)")
 
 
-def test_ci_without_node_fails_naming_it(tmp_path):
-    r = _gate(tmp_path, CI="true")
-    assert r.returncode == 3, r.stderr
-    assert "FAIL: CI requires Node.js and Foxglove's client; missing: node npm." in r.stderr
-    assert "bash scripts/setup_node.sh" in r.stderr
-
-
-def test_outside_ci_missing_node_is_a_named_skip(tmp_path):
-    r = _gate(tmp_path)
-    assert r.returncode == 1, r.stderr
-    assert "Foxglove client tests are skipped" in r.stderr and "node npm" in r.stderr
+@pytest.mark.parametrize(
+    "env, code, says",
+    [({"CI": "true"}, 3, FAILS), ({"WBRD_NO_SKIPS": "1"}, 3, FAILS), ({}, 1, SKIPS)],
+    ids=["ci", "no-skips", "local"],
+)
+def test_without_node_the_gate_fails_in_ci_and_names_the_skip_elsewhere(tmp_path, env, code, says):
+    r = run_gate(GATE, tmp_path, TOOLS, **env)
+    assert r.returncode == code, r.stderr
+    assert all(s in r.stderr for s in says), r.stderr
 
 
 def test_test_sh_runs_the_gate_and_stops_on_its_failure():

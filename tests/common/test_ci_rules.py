@@ -3,12 +3,12 @@ with a message naming what is missing (scripts/firmware_toolchain.sh, the gate o
 scripts/test.sh), and under CI=true a skip of any kind is a failure (tests/no_skips.py)."""
 
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from gate_util import run_gate
 
 from graph_util import ROOT
 
@@ -17,23 +17,9 @@ GATE = ROOT / "scripts" / "firmware_toolchain.sh"
 TOOLS = ("bash", "dirname", "dpkg-query", "grep", "id", "gcc", "make", "qemu-system-arm")
 
 
-def _path_without_arm(tmp_path: Path) -> str:
-    """A PATH of links to TOOLS only: arm-none-eabi-gcc is hidden and apt-get cannot run."""
-    bin_dir = tmp_path / "bin"
-    bin_dir.mkdir()
-    for t in TOOLS:
-        found = shutil.which(t)
-        if found:
-            (bin_dir / t).symlink_to(found)
-    return str(bin_dir)
-
-
 def _gate(tmp_path: Path, **env: str) -> subprocess.CompletedProcess:
-    e = {k: v for k, v in os.environ.items() if k not in ("CI", "WBRD_NO_SKIPS")}
-    e.update(PATH=_path_without_arm(tmp_path), **env)
-    return subprocess.run(
-        [shutil.which("bash") or "/bin/bash", str(GATE)], capture_output=True, text=True, env=e, timeout=60
-    )
+    """The gate with arm-none-eabi-gcc hidden and no apt-get."""
+    return run_gate(GATE, tmp_path, TOOLS, **env)
 
 
 def test_ci_without_the_arm_toolchain_fails_with_a_clear_message(tmp_path):
