@@ -11,7 +11,8 @@
 //                      answer (the server refuses: read-only, with a status message)
 //   wait:LABEL         print {"waiting": LABEL} and wait for a line on standard input
 // Connects, waits for the server's services, runs the steps, and prints one JSON line:
-// {"server": {...}, "services": [names], "steps": [...], "statuses": [...]}; exit 0 when
+// {"server": {...}, "services": [names], "steps": [...], "statuses": [...]} (each step with
+// "ms": from its request to its answer, as this client saw it); exit 0 when
 // every step got an answer (a refused operation is an answer: its "success" is false),
 // 1 on a time-out or a lost connection, 2 on bad arguments.
 import { createInterface } from "node:readline";
@@ -119,7 +120,12 @@ client.on("open", async () => {
         setTimeout(() => reject(new Error(`no ${NAMESPACE}/operator/ services within ${STEP_TIMEOUT_MS} ms`)), STEP_TIMEOUT_MS),
       ),
     ]);
-    for (const step of steps) out.steps.push(await run(step));
+    for (const step of steps) {
+      const t0 = performance.now();
+      const result = await run(step);
+      if (!step.startsWith("wait:")) result.ms = Math.round((performance.now() - t0) * 10) / 10;
+      out.steps.push(result);
+    }
     finish(out.steps.some((s) => s.error) ? 1 : 0);
   } catch (err) {
     finish(1, err.message);
