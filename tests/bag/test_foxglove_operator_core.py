@@ -15,7 +15,7 @@ from ws_util import free_port
 from wbrd_bag.foxglove_params import READ_ONLY, ReadOnlyParameters, param_name, select, to_foxglove
 from wbrd_bag.foxglove_services import OperatorServices, parse_request, response_payload, service_name
 from wbrd_common.operator import OPERATIONS
-from wbrd_common.operator_calls import CallResult, Outcome
+from wbrd_common.ros_operator import CallResult, Outcome
 
 
 def _outcome(op: str, *calls: CallResult, error: str = "") -> Outcome:

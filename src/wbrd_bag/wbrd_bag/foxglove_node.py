@@ -10,10 +10,10 @@ It also lets the operator act (capabilities ``services`` and ``parameters``):
 
 * one service per operator operation, ``/wbrd/operator/<arm|start|stop|estop|reset>``
   (:mod:`.foxglove_services`: json, the encoding Foxglove's Call Service panel sends), run by
-  ``wbrd_common.operator_calls.OperatorCalls``, the same runner as the console's. The SDK
+  ``wbrd_common.ros_operator.OperatorCalls``, the same runner as the console's. The SDK
   calls a service handler on a thread of its own (not the thread rclpy's executor spins
   this node on); the handler sends the ROS requests from there and waits on each reply with
-  ``operator_calls.wait_threaded`` (an event the executor's thread sets when the reply
+  ``ros_operator.wait_threaded`` (an event the executor's thread sets when the reply
   arrives). That is safe with rclpy: ``Client.call_async`` takes the client's lock, the
   executor completes the future, and every Trigger client is made here at start-up, on the
   executor's thread, so none is created while the executor builds its wait set.
@@ -35,7 +35,7 @@ from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
 
 from wbrd_common import contract
-from wbrd_common import operator_calls as ops
+from wbrd_common import ros_operator as ops
 from wbrd_common import ros as wros
 from wbrd_common.config import ConfigError
 from wbrd_common.operator import OPERATIONS, service_name

@@ -1,7 +1,7 @@
 """The operator's operations as Foxglove WebSocket services (what ``wbrd_foxglove`` advertises
 with the ``services`` capability), so the layout's Call Service panels can e-stop, reset, arm,
 start and stop the graph. Pure: no ROS here; ``run(operation)`` is the one runner of the
-operations (``wbrd_common.operator_calls.OperatorCalls.run``), given by the node.
+operations (``wbrd_common.ros_operator.OperatorCalls.run``), given by the node.
 
 One service per operation of ``wbrd_common.operator.OPERATIONS``, named
 ``<namespace>/operator/<operation>`` (e.g. ``/wbrd/operator/estop``): an operation is several
@@ -80,7 +80,7 @@ def parse_request(payload: bytes) -> None:
 
 
 def response_payload(outcome) -> bytes:
-    """The JSON response for an ``operator_calls.Outcome``."""
+    """The JSON response for an ``ros_operator.Outcome``."""
     return json.dumps(
         {
             "success": bool(outcome.ok),
