@@ -69,6 +69,24 @@ def run_walk(
     )
 
 
+def start_graph(
+    mode: str, *args: str, log_dir: Path, env: Optional[Dict[str, str]] = None
+) -> subprocess.Popen:
+    """``ros2_ws/wbrd_graph.sh MODE ARGS --log-dir LOG_DIR`` in the background, its output piped
+    (text, stderr merged); ``env`` default: the test's DDS settings, the launcher picks the
+    domain (unless ARGS give ``--domain``)."""
+    if env is None:
+        env = ros_env(NO_DDS)
+        env.pop("ROS_DOMAIN_ID")
+    return subprocess.Popen(
+        ["bash", str(ROOT / "ros2_ws" / "wbrd_graph.sh"), mode, *args, "--log-dir", str(log_dir)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+    )
+
+
 def json_report(stdout: str) -> dict:
     """The report of a command whose last JSON line is its result (benchmarks/, the CLIs'
     --json, bring-up): the last stdout line that starts with "{", parsed."""

@@ -19,7 +19,7 @@ import time
 import pytest
 from std_msgs.msg import String
 
-from graph_util import NO_DDS, ROOT, RosHarness, executable, next_domain, ros_env, wait_for
+from graph_util import RosHarness, executable, next_domain, ros_env, start_graph, wait_for
 from wbrd_common import ros as wros
 
 pytestmark = pytest.mark.graph
@@ -51,27 +51,16 @@ class Graph:
 
     def __init__(self, tmp_path, *args: str):
         self.domain = next_domain()
-        env = ros_env(NO_DDS)
-        env.pop("ROS_DOMAIN_ID")
         self.out = tmp_path
-        self.proc = subprocess.Popen(
-            [
-                "bash",
-                str(ROOT / "ros2_ws/wbrd_graph.sh"),
-                "hil",
-                "--domain",
-                str(self.domain),
-                "--no-exit-when-done",
-                "--bag-dir",
-                str(tmp_path / "bags"),
-                "--log-dir",
-                str(tmp_path / "logs"),
-                *args,
-            ],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            env=env,
+        self.proc = start_graph(
+            "hil",
+            "--domain",
+            str(self.domain),
+            "--no-exit-when-done",
+            "--bag-dir",
+            str(tmp_path / "bags"),
+            *args,
+            log_dir=tmp_path / "logs",
         )
         self.h = RosHarness(self.domain)
         self.modes: list = []

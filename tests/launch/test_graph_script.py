@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from graph_util import CONFIG, NO_DDS, ROOT, VENV, ros_env, wait_for, wait_nodes_up
+from graph_util import CONFIG, NO_DDS, ROOT, VENV, ros_env, start_graph, wait_for, wait_nodes_up
 
 SCRIPT = ROOT / "ros2_ws" / "wbrd_graph.sh"
 SIM_NODES = ("wbrd_sim", "wbrd_controller")  # sim --no-record --measurement joint_states
@@ -64,22 +64,14 @@ def _node_pids(marker: str):
 def _start_graph(tmp_path, *args, domain):
     cfg = _own_config(tmp_path)
     env = ros_env(domain, {"WBRD_CONFIG_DIR": str(cfg)})
-    proc = subprocess.Popen(
-        [
-            "bash",
-            str(SCRIPT),
-            "sim",
-            "--no-record",
-            "--measurement",
-            "joint_states",
-            "--no-exit-when-done",
-            "--log-dir",
-            str(tmp_path / "logs"),
-            *args,
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
+    proc = start_graph(
+        "sim",
+        "--no-record",
+        "--measurement",
+        "joint_states",
+        "--no-exit-when-done",
+        *args,
+        log_dir=tmp_path / "logs",
         env=env,
     )
     marker = str(cfg / "robot.yaml")
@@ -206,7 +198,8 @@ DRY_RUN = {
     ],
     "hw": [
         _NODE % ("wbrd_bag/wbrd_recorder", "recorder.yaml") + " -p output_dir:={tmp}/bags",
-        _NODE % ("wbrd_control/wbrd_controller", "control.yaml") + " -p require_arm:=true -p auto_start:=true",
+        _NODE % ("wbrd_control/wbrd_controller", "control.yaml")
+        + " -p require_arm:=true -p auto_start:=true",
         _NODE % ("wbrd_vision/wbrd_camera", "vision.yaml") + " -p source:=v4l2",
         _NODE % ("wbrd_bridge/wbrd_bridge", "bridge.yaml") + " -p port:={tmp}/tty",
     ],

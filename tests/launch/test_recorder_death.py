@@ -11,7 +11,7 @@ import subprocess
 import pytest
 from rosbags.rosbag2 import Reader as RosbagsReader
 
-from graph_util import NO_DDS, ROOT, ros_env, wait_for
+from graph_util import start_graph, wait_for
 
 
 def _recorder_pid(bag_dir) -> int:
@@ -29,26 +29,15 @@ def _mcap_bytes(bag_dir) -> int:
 @pytest.mark.graph
 def test_a_killed_recorder_leaves_a_bag_rosbags_opens(tmp_path):
     bags = tmp_path / "bags"
-    env = ros_env(NO_DDS)
-    env.pop("ROS_DOMAIN_ID")
-    proc = subprocess.Popen(
-        [
-            "bash",
-            str(ROOT / "ros2_ws/wbrd_graph.sh"),
-            "sim",
-            "--cycles",
-            "2",
-            "--measurement",
-            "joint_states",
-            "--bag-dir",
-            str(bags),
-            "--log-dir",
-            str(tmp_path / "logs"),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env=env,
+    proc = start_graph(
+        "sim",
+        "--cycles",
+        "2",
+        "--measurement",
+        "joint_states",
+        "--bag-dir",
+        str(bags),
+        log_dir=tmp_path / "logs",
     )
     try:
         # the recorder has flushed part of the walk (its flush period is 1 s): kill it then
