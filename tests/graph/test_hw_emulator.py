@@ -96,7 +96,9 @@ def test_hw_graph_drives_the_emulated_board_until_the_safety_time_out(tmp_path, 
     states = [deserialize_message(m.data, BoardState) for m in topics["/wbrd/board/state"]]
     stamps = [_ns(j.header.stamp) for j in meas]
     inner = [t for t in stamps if min(acts) <= t <= max(acts)]
-    assert len(inner) >= 40, len(inner)  # > 2 s at 20 Hz (the stall guard trips 2.5 s into the phase: 61 measured)
+    assert len(inner) >= 40, len(
+        inner
+    )  # > 2 s at 20 Hz (the stall guard trips 2.5 s into the phase: 61 measured)
     assert [t for t in inner if acts[t] != 1] == []
     reported = {_ns(s.applied_stamp) for s in states}
     assert sum(t in reported for t in inner) >= 0.9 * len(inner)  # telemetry names the frame it applied

@@ -35,8 +35,8 @@ from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
 
 from wbrd_common import contract
-from wbrd_common import ros_operator as ops
 from wbrd_common import ros as wros
+from wbrd_common import ros_operator as ops
 from wbrd_common.config import ConfigError
 from wbrd_common.operator import OPERATIONS, service_name
 
