@@ -18,7 +18,7 @@ from wbrd_bag.recover import recover
 
 def torn_bags(bag_dir: Path, since: float) -> List[Path]:
     """Bag folders under ``bag_dir`` touched at or after ``since`` (epoch s) with a torn file."""
-    out = []
+    out: List[Path] = []
     root = Path(bag_dir)
     if not root.is_dir():
         return out

@@ -363,7 +363,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     domain = s.domain if s.domain is not None else default_domain(s.mode)
     log_dir = Path(s.log_dir or tempfile.mkdtemp(prefix="wbrd_graph."))
     log_dir.mkdir(parents=True, exist_ok=True)
-    after_failure = {}
+    sup = ProcessSupervisor(
+        nodes,
+        graph_plan.graph_mode(s.mode).ends_run,
+        node_env(s.config, domain),
+        log_dir,
+        duration=s.duration,
+    )
     if s.options.record:
         bag_dir = Path(str(graph_plan.with_defaults(s.options, s.config).bag_dir))
         try:
@@ -371,15 +377,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         except OSError:
             pass  # the recorder reports it in one line and acts on its on_failure option
         since = time.time()
-        after_failure["wbrd_recorder"] = lambda: bag_rescue.rescue(bag_dir, since, sup.say)
-    sup = ProcessSupervisor(
-        nodes,
-        graph_plan.graph_mode(s.mode).ends_run,
-        node_env(s.config, domain),
-        log_dir,
-        duration=s.duration,
-        after_failure=after_failure,
-    )
+        # the recorder died (killed, crashed): its bag recovered before the launcher exits
+        sup.after_failure["wbrd_recorder"] = lambda: bag_rescue.rescue(bag_dir, since, sup.say)
     sup.say(
         f"graph mode={s.mode} ROS_DOMAIN_ID={domain} namespace={graph_plan.contract.NAMESPACE} logs={log_dir}"
     )
