@@ -11,7 +11,7 @@
     topics: ""                   # regex on topic names to record; empty = all
     exclude: ""                  # regex on topic names not to record, e.g. "camera/" for small fixtures
     on_failure: stop             # stop | continue: does a disk-full/permission error stop the walk?
-    parameters_of: "wbrd_controller,wbrd_sim"   # nodes whose parameters go into the bag
+    parameters_of: "wbrd_controller,wbrd_sim,wbrd_bridge"   # nodes whose parameters go into the bag (those up)
 /**/wbrd_player:
   ros__parameters:
     bag: ""                      # bag folder to play (the graph script's --bag)

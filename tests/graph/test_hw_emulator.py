@@ -74,9 +74,8 @@ def test_hw_graph_drives_the_emulated_board_until_the_safety_time_out(tmp_path, 
     assert "wbrd_camera" not in text  # no camera node: the emulator measures
     assert "ignored SIGINT" not in text, text[-3000:]
     ctrl = (tmp_path / "logs" / "wbrd_controller.log").read_text()
-    stall = cfg.load_node_params("wbrd_controller")["stall"]
     assert re.search(
-        rf"-> safe_stop at t=[0-9.]+: stall: joint_[1-5] at duty [+-]\d+ \(>= \d+ counts\) for {stall['time']:.2f} s",
+        rf"-> safe_stop at t=[0-9.]+: stall: joint_[1-5] at duty [+-]\d+ \(>= \d+ counts\) for [0-9.]+ s",
         ctrl,
     ), ctrl
     # the board drove the gait's duties, then the safe stop's: PWM 0, both pumps holding

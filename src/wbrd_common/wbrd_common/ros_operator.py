@@ -3,10 +3,15 @@ the one implementation the console (``wbrd_ctl``) and the Foxglove bridge (``wbr
 both call, so "e-stop" is the same calls in the same order from either.
 
 Each call of an operation is a std_srvs/Trigger request to ``<namespace>/<node>/<service>``.
-A call's node not in the graph is *skipped* (the sim graph has no bridge); a call refused
-(``success`` false) or unanswered within the timeout *fails* the operation and the calls
-after it are not made (an e-stop the bridge did not take must not look done); an operation
-none of whose nodes is up fails with "no graph". ``wait`` decides how a call's future is
+First every call's service is waited for at once (up to the timeout: DDS discovers a graph's
+processes one by one, and a console started a moment ago may not have seen them all); a
+call whose service did not appear and whose node is not in the graph either is *skipped*
+(the sim graph has no bridge), never one whose node is there. A call refused (``success``
+false), or whose service or answer did not come within the timeout, *fails* the operation
+and the calls after it are not made (an e-stop the bridge did not take must not look done);
+an operation none of whose services or nodes is found fails with "no graph". (A wbrd_ctl
+``reset`` once skipped the controller's call because the console's node list did not show the
+controller yet: the e-stop stayed latched in the controller while the console said done.) ``wait`` decides how a call's future is
 awaited: by spinning ``node`` here (the console, which owns its node) or by an event while
 another thread spins it (:func:`wait_threaded`, the Foxglove bridge's service handlers run
 on the SDK's threads).
@@ -101,31 +106,42 @@ class OperatorCalls:
         if not calls:
             out.error = f"unknown operation (one of {', '.join(OPERATIONS)})"
             return out
-        up = nodes_up(self.node, self.namespace) if up is None else up
-        if not any(n in up for n, _ in calls):
+        names = [service_name(self.namespace, call) for call in calls]
+        ready = self._wait_services(names, timeout)
+        up = set(up or ()) | nodes_up(self.node, self.namespace)
+        if not any(ready.values()) and not any(n in up for n, _ in calls):
             out.error = (
                 f"no graph: none of {', '.join(sorted({n for n, _ in calls}))} is running in {self.namespace}"
             )
             return out
-        for call in calls:
-            name = service_name(self.namespace, call)
-            if call[0] not in up:
-                out.calls.append(CallResult(name, "skipped", f"{call[0]} is not part of this graph"))
-                continue
-            result = self._call(name, timeout)
+        for call, name in zip(calls, names):
+            if not ready[name]:
+                if call[0] in up:
+                    result = CallResult(
+                        name, "timeout", f"{call[0]} is up but {name} did not appear within {timeout:g} s"
+                    )
+                else:
+                    result = CallResult(name, "skipped", f"{call[0]} is not part of this graph")
+            else:
+                result = self._call(name, timeout)
             out.calls.append(result)
             if not result.ok:
                 break
         return out
 
+    def _wait_services(self, names, timeout: float) -> Dict[str, bool]:
+        """Every service of ``names`` available? Waited for together, at most ``timeout`` s."""
+        clients = {n: self.client(n) for n in names}
+        end = time.monotonic() + timeout
+        ready = {n: c.service_is_ready() for n, c in clients.items()}
+        while not all(ready.values()) and time.monotonic() < end:
+            time.sleep(0.01)  # discovery runs in the DDS threads; nothing to spin here
+            ready = {n: ok or clients[n].service_is_ready() for n, ok in ready.items()}
+        return ready
+
     def _call(self, name: str, timeout: float) -> CallResult:
-        cli = self.client(name)
-        t0 = time.monotonic()
-        if not cli.wait_for_service(timeout_sec=timeout):
-            return CallResult(name, "timeout", f"service not available within {timeout:g} s")
-        future = cli.call_async(Trigger.Request())
-        left = max(0.05, timeout - (time.monotonic() - t0))
-        if not self.wait(future, left) or future.result() is None:
+        future = self.client(name).call_async(Trigger.Request())
+        if not self.wait(future, timeout) or future.result() is None:
             return CallResult(name, "timeout", f"no answer within {timeout:g} s")
         res = future.result()
         return CallResult(name, "ok" if res.success else "refused", res.message)

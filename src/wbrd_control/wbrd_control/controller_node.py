@@ -120,8 +120,6 @@ class ControllerNode(Node):
             self.get_logger().error(f"bad joint_states: {exc}; treated as invalid")
             y = np.full(contract.N_JOINTS, np.nan)
         stamp = msg.header.stamp  # the actuation answers THIS stamp (contract)
-        if self.params.require_arm and self.loop.auto_start and not self.loop.started_once:
-            self._auto_arm()
         tick = self.loop.tick(
             wros.stamp_to_sec(stamp),
             y,
@@ -130,6 +128,8 @@ class ControllerNode(Node):
             steady=time.monotonic(),
             clock=lambda: wros.stamp_to_sec(self.get_clock().now().to_msg()),
         )
+        if self.params.require_arm and self.loop.auto_start and not self.loop.started_once:
+            self._auto_arm()  # after the tick: it has seen this measurement (the start: the next one)
         if tick.repeated:
             # the same measurement again (the twin re-sends one whose answer it did not get):
             # the same answer, no second step
@@ -139,6 +139,8 @@ class ControllerNode(Node):
             self.get_logger().error(f"controller step failed: {tick.error}; safe stop")
         self._publish_actuation(stamp, tick.duty, tick.pumps)  # first: the board waits for it
         self._publish_mode()
+        if tick.events:
+            self._diagnostics()  # a transition: /diagnostics says so now, not at the next second
         if tick.step is not None:
             x, xb, h = tick.step.reference
             self.pubs["reference"].publish(wros.joint_state(stamp, x, xb, h))
@@ -166,6 +168,7 @@ class ControllerNode(Node):
             self.get_logger().error("stale measurement: safe stop (duty 0, both pumps holding)")
             self._publish_stop()
             self._publish_mode()
+            self._diagnostics()
             self._log_exit()
 
     def _log_exit(self) -> None:
@@ -241,6 +244,7 @@ class ControllerNode(Node):
         response.success = err is None
         response.message = ok_msg if err is None else err
         self._publish_mode()
+        self._diagnostics()
         pumps = tuple(int(v) for v in self.core.sup.pumps)
         if pumps != self.last_pumps:
             self._publish_actuation(None, None, pumps)
