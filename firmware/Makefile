@@ -6,11 +6,13 @@
 #                   board core and the firmware in QEMU (tests/firmware, tests/bridge/test_bridge_faults.py)
 #   make flash      lm4flash the TM4C1294 image onto an EK-TM4C1294XL (FLASH_DRY_RUN=1: print the command)
 # The board constants come from config/bridge.yaml (section wbrd_board): tools/gen_config.py
-# writes them into $(BUILD)/wbrd_config.h, never committed.
+# writes them into $(BUILD)/wbrd_config.h, never committed, with the build identity the info
+# frame reports (BUILD_ID: git describe of the source; rewritten only when it changes).
 BUILD ?= build
 ROOT := $(abspath ..)
 PYTHON ?= python3
 CONFIG := $(BUILD)/wbrd_config.h
+BUILD_ID ?= $(shell git -C $(ROOT) describe --always --dirty 2>/dev/null || echo unknown)
 CORE_SRC := core/crc16.c core/frame.c core/board.c core/estop.c core/vacuum_model.c
 APP_SRC := core/app.c port/cortexm/startup.c port/cortexm/main.c port/cortexm/uart0.c port/cortexm/systick.c \
   port/cortexm/hal_cortexm.c port/cortexm/wdt0.c port/cortexm/reset_note.c
@@ -22,11 +24,14 @@ ARM_COMMON := -mthumb -Os -ffunction-sections -fdata-sections -nostartfiles --sp
 M4F := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 M3 := -mcpu=cortex-m3 -mfloat-abi=soft
 
-.PHONY: all test tm4c1294 qemu qemu-test flash clean
+.PHONY: all test tm4c1294 qemu qemu-test flash clean FORCE
 all: test tm4c1294 qemu
 
-$(CONFIG): $(ROOT)/config/bridge.yaml tools/gen_config.py | $(BUILD)/host
-	$(PYTHON) tools/gen_config.py $(ROOT)/config/bridge.yaml $@
+# FORCE: the build identity changes with every commit; gen_config.py keeps the file (and its
+# timestamp) when its text is unchanged, so nothing rebuilds for nothing.
+$(CONFIG): $(ROOT)/config/bridge.yaml tools/gen_config.py FORCE | $(BUILD)/host
+	$(PYTHON) tools/gen_config.py $(ROOT)/config/bridge.yaml $@ "$(BUILD_ID)"
+FORCE:
 
 # ---------------------------------------------------------------- host tests
 HOST_CFLAGS := -O2 -g $(WARN) -Icore -I$(BUILD) -fsanitize=address,undefined -fno-sanitize-recover=all

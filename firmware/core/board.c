@@ -26,8 +26,9 @@ static void drive(wbrd_board_t *b)
         b->pumps = b->watchdog ? b->cfg.safe_pumps : WBRD_PUMPS_HOLD;
         return;
     }
+    uint8_t cap = wbrd_board_cap_in_force(b);
     for (int j = 0; j < WBRD_N_JOINTS; j++)
-        b->duty[j] = b->cmd.enable ? capped(b->cmd.duty[j], b->cfg.duty_cap) : 0;
+        b->duty[j] = b->cmd.enable ? capped(b->cmd.duty[j], cap) : 0;
     b->pumps = b->cmd.pumps;
 }
 
@@ -37,6 +38,7 @@ void wbrd_board_init(wbrd_board_t *b, const wbrd_board_config_t *cfg)
     b->cfg = *cfg;
     wbrd_decoder_init(&b->dec);
     b->watchdog = true; /* power-on counts as a trip: the first frame must re-arm */
+    b->cap = cfg->duty_cap; /* reset: the compiled cap, reported in every telemetry */
     drive(b);
 }
 
@@ -91,6 +93,30 @@ bool wbrd_board_handle(wbrd_board_t *b, const wbrd_command_t *c)
     return true;
 }
 
+uint8_t wbrd_board_cap_in_force(const wbrd_board_t *b)
+{
+    return b->cap < b->cfg.duty_cap ? b->cap : b->cfg.duty_cap;
+}
+
+bool wbrd_board_set_cap(wbrd_board_t *b, uint8_t cap)
+{
+    bool idle = b->watchdog || b->estop || b->fault || !b->cmd.enable;
+    if (cap == 0 || (cap > b->cap && !idle))
+        return refuse(b);
+    b->cap = cap;
+    drive(b);
+    return true;
+}
+
+void wbrd_board_info_frame(const wbrd_board_t *b, uint8_t out[WBRD_INFO_LEN])
+{
+    wbrd_info_t i = {.protocol = WBRD_PROTOCOL_VERSION, .compiled_cap = b->cfg.duty_cap};
+    const char *id = WBRD_BUILD_ID;
+    for (unsigned k = 0; k < WBRD_BUILD_LEN && id[k]; k++)
+        i.build[k] = id[k];
+    wbrd_encode_info(&i, out);
+}
+
 void wbrd_board_telemetry(wbrd_board_t *b, wbrd_telemetry_t *t)
 {
     t->seq = b->seq;
@@ -108,6 +134,7 @@ void wbrd_board_telemetry(wbrd_board_t *b, wbrd_telemetry_t *t)
     t->saturated = b->saturated_input;
     t->errors = (uint8_t)b->dec.crc_errors;
     t->rejected = b->rejected;
+    t->duty_cap = wbrd_board_cap_in_force(b);
     b->errors_seen = b->dec.crc_errors;
 }
 
@@ -135,6 +162,17 @@ size_t wbrd_board_rx(wbrd_board_t *b, uint8_t byte, uint8_t out[WBRD_REPLY_MAX],
         return 0;
     }
 #endif
+    if (f.type == WBRD_TYPE_INFO_REQUEST) {
+        if (f.u.reserved)
+            return 0;
+        wbrd_board_info_frame(b, out);
+        return WBRD_INFO_LEN;
+    }
+    if (f.type == WBRD_TYPE_CAP) {
+        wbrd_board_set_cap(b, f.u.cap);
+        wbrd_board_telemetry_frame(b, out);
+        return WBRD_TELEMETRY_LEN;
+    }
     if (f.type != WBRD_TYPE_COMMAND)
         return 0;
     bool tripped = b->watchdog;

@@ -11,14 +11,15 @@
 
 #define WBRD_SEQ_WINDOW 127u  /* accepted: seq 1..127 ahead of the last accepted, mod 256 */
 #define WBRD_PUMPS_HOLD 0x3u  /* both pumps on (holding) */
-#define WBRD_REPLY_MAX (WBRD_BOOT_LEN + WBRD_TELEMETRY_LEN)
+/* the longest reply: boot + telemetry (a re-arm) or the info frame */
+#define WBRD_REPLY_MAX (WBRD_INFO_LEN > WBRD_BOOT_LEN + WBRD_TELEMETRY_LEN ? WBRD_INFO_LEN : WBRD_BOOT_LEN + WBRD_TELEMETRY_LEN)
 
 typedef struct {
     uint32_t watchdog_ms;  /* no accepted frame for this long -> trip (default 250) */
     uint8_t safe_pumps;    /* pump outputs on a trip (default both holding) */
     uint16_t seal_on_q8;   /* sealed at >= this vacuum, kPa * 256 (default 40 kPa) */
     uint16_t seal_off_q8;  /* unsealed at <= this (default 25 kPa) */
-    uint8_t duty_cap;      /* |duty| driven at most (clipped above; default 255) */
+    uint8_t duty_cap;      /* compiled cap: |duty| driven at most (clipped above; default 255) */
 } wbrd_board_config_t;
 
 typedef struct {
@@ -36,6 +37,7 @@ typedef struct {
     uint16_t vacuum_q8[2];
     bool sealed[2];
     uint8_t rejected;
+    uint8_t cap;                   /* run-time cap (the PC's cap frame); reset: cfg.duty_cap */
     uint32_t errors_seen;          /* decoder.crc_errors at the last telemetry */
     uint32_t accepted;             /* frames accepted (for tests) */
 } wbrd_board_t;
@@ -48,10 +50,17 @@ void wbrd_board_init(wbrd_board_t *b, const wbrd_board_config_t *cfg);
 void wbrd_board_tick(wbrd_board_t *b, uint32_t now_ms, const uint16_t vacuum_q8[2]);
 /* One CRC-valid command frame -> accepted? */
 bool wbrd_board_handle(wbrd_board_t *b, const wbrd_command_t *c);
+/* One cap frame -> accepted? Lowered-only safe: a cap <= the run-time cap any time, a higher
+ * one only while no motor is driven (watchdog, e-stop, fault, last command enable = 0); 0 refused. */
+bool wbrd_board_set_cap(wbrd_board_t *b, uint8_t cap);
+/* min(run-time cap, compiled cap): what the board clips |duty| to. */
+uint8_t wbrd_board_cap_in_force(const wbrd_board_t *b);
+void wbrd_board_info_frame(const wbrd_board_t *b, uint8_t out[WBRD_INFO_LEN]);
 /* One byte from the PC -> bytes to send back in out (0 = none): after every CRC-valid
- * command frame the telemetry reply (accepted or refused), preceded by the boot frame when
- * that frame re-armed the board (watchdog tripped -> armed: at activation, the PC learns
- * why the board last reset). In a test build a test frame sets *test_op (else 0). */
+ * command or cap frame the telemetry reply (accepted or refused), preceded by the boot frame
+ * when a command frame re-armed the board (watchdog tripped -> armed: at activation, the PC
+ * learns why the board last reset); after an info request (byte 3 = 0) the info frame. In a
+ * test build a test frame sets *test_op (else 0). */
 size_t wbrd_board_rx(wbrd_board_t *b, uint8_t byte, uint8_t out[WBRD_REPLY_MAX], uint8_t *test_op);
 void wbrd_board_boot_frame(const wbrd_board_t *b, uint8_t out[WBRD_BOOT_LEN]);
 void wbrd_board_telemetry(wbrd_board_t *b, wbrd_telemetry_t *t);

@@ -19,8 +19,11 @@ static uint8_t frame_len(uint8_t type)
 {
     switch (type) {
     case WBRD_TYPE_COMMAND: return WBRD_COMMAND_LEN;
+    case WBRD_TYPE_CAP: return WBRD_CAP_LEN;
+    case WBRD_TYPE_INFO_REQUEST: return WBRD_INFO_REQUEST_LEN;
     case WBRD_TYPE_TELEMETRY: return WBRD_TELEMETRY_LEN;
     case WBRD_TYPE_BOOT: return WBRD_BOOT_LEN;
+    case WBRD_TYPE_INFO: return WBRD_INFO_LEN;
 #ifdef WBRD_TEST_HOOKS
     case WBRD_TYPE_TEST: return WBRD_TEST_LEN;
 #endif
@@ -60,6 +63,15 @@ static void decode_body(const uint8_t *b, wbrd_frame_t *f)
         c->estop_reset = b[9] & WBRD_FLAG_ESTOP_RESET;
         c->reserved = (uint32_t)(b[7] & WBRD_RESERVED_DIRECTION) << 16 | (uint32_t)(b[8] & WBRD_RESERVED_PUMPS) << 8
                       | (b[9] & WBRD_RESERVED_FLAGS);
+    } else if (b[0] == WBRD_TYPE_CAP) {
+        f->u.cap = b[1];
+    } else if (b[0] == WBRD_TYPE_INFO_REQUEST) {
+        f->u.reserved = b[1];
+    } else if (b[0] == WBRD_TYPE_INFO) {
+        f->u.info.protocol = b[1];
+        f->u.info.compiled_cap = b[2];
+        memcpy(f->u.info.build, b + 3, WBRD_BUILD_LEN);
+        f->u.info.build[WBRD_BUILD_LEN] = '\0';
     } else if (b[0] == WBRD_TYPE_BOOT) {
         f->u.boot.cause = b[1];
         f->u.boot.vector = b[2];
@@ -86,6 +98,7 @@ static void decode_body(const uint8_t *b, wbrd_frame_t *f)
         t->vacuum_kpa[1] = b[11];
         t->errors = b[12];
         t->rejected = b[13];
+        t->duty_cap = b[14];
     }
 }
 
@@ -157,6 +170,7 @@ void wbrd_encode_telemetry(const wbrd_telemetry_t *t, uint8_t out[WBRD_TELEMETRY
     out[13] = t->vacuum_kpa[1];
     out[14] = t->errors;
     out[15] = t->rejected;
+    out[16] = t->duty_cap;
     finish(out, WBRD_TELEMETRY_LEN);
 }
 
@@ -167,6 +181,33 @@ void wbrd_encode_boot(const wbrd_boot_t *b, uint8_t out[WBRD_BOOT_LEN])
     out[4] = b->vector;
     out[5] = b->clock;
     finish(out, WBRD_BOOT_LEN);
+}
+
+void wbrd_encode_cap(uint8_t cap, uint8_t out[WBRD_CAP_LEN])
+{
+    out[2] = WBRD_TYPE_CAP;
+    out[3] = cap;
+    finish(out, WBRD_CAP_LEN);
+}
+
+void wbrd_encode_info_request(uint8_t out[WBRD_INFO_REQUEST_LEN])
+{
+    out[2] = WBRD_TYPE_INFO_REQUEST;
+    out[3] = 0;
+    finish(out, WBRD_INFO_REQUEST_LEN);
+}
+
+void wbrd_encode_info(const wbrd_info_t *i, uint8_t out[WBRD_INFO_LEN])
+{
+    out[2] = WBRD_TYPE_INFO;
+    out[3] = i->protocol;
+    out[4] = i->compiled_cap;
+    bool end = false;
+    for (unsigned k = 0; k < WBRD_BUILD_LEN; k++) { /* NUL-padded */
+        end = end || i->build[k] == '\0';
+        out[5 + k] = end ? 0 : (uint8_t)i->build[k];
+    }
+    finish(out, WBRD_INFO_LEN);
 }
 
 #ifdef WBRD_TEST_HOOKS

@@ -1,4 +1,4 @@
-/* WBRD protocol v2 frames (layout: src/wbrd_bridge/wbrd_bridge/protocol.py docstring).
+/* WBRD protocol v3 frames (layout: src/wbrd_bridge/wbrd_bridge/protocol.py docstring).
  * The decoder is byte-at-a-time and follows exactly the algorithm of the Python
  * FrameDecoder: find the sync word, read the type, wait for the whole frame, check the
  * CRC; on a CRC error drop one byte and rescan (so a frame starting inside a corrupt
@@ -10,12 +10,21 @@
 
 #define WBRD_SYNC0 0xA5u
 #define WBRD_SYNC1 0x5Au
+#define WBRD_PROTOCOL_VERSION 3u  /* the info frame's byte 3 */
 #define WBRD_TYPE_COMMAND 0x01u
-#define WBRD_TYPE_TELEMETRY 0x82u
+#define WBRD_TYPE_CAP 0x02u       /* PC -> board: the run-time duty cap (lowered-only safe) */
+#define WBRD_TYPE_INFO_REQUEST 0x03u /* PC -> board: answered by the info frame */
+#define WBRD_TYPE_TELEMETRY 0x84u /* v3 (v2: 0x82, 18 bytes, no cap byte) */
 #define WBRD_TYPE_BOOT 0x83u      /* board -> PC: why it reset, how its clock came up */
+#define WBRD_TYPE_INFO 0x85u      /* board -> PC: protocol version, compiled cap, build identity */
 #define WBRD_COMMAND_LEN 14u
-#define WBRD_TELEMETRY_LEN 18u
+#define WBRD_CAP_LEN 6u
+#define WBRD_INFO_REQUEST_LEN 6u
+#define WBRD_TELEMETRY_LEN 19u
 #define WBRD_BOOT_LEN 8u
+#define WBRD_INFO_LEN 31u
+#define WBRD_BUILD_LEN 24u        /* info frame: build identity, ASCII, NUL-padded */
+#define WBRD_FRAME_MAX WBRD_INFO_LEN /* the longest frame */
 #ifdef WBRD_TEST_HOOKS
 /* Test builds only (the QEMU image; absent from the TM4C1294 image): sync, 0x7E, op, a 32-bit
  * big-endian argument, CRC. PC -> board: WBRD_TEST_FAULT, _HANG, _CLOCK_ON (argument 0);
@@ -69,7 +78,14 @@ typedef struct {
     bool sealed[2];
     bool watchdog, estop, fault, frame_error, saturated;
     uint8_t errors, rejected;
+    uint8_t duty_cap; /* the cap in force, counts */
 } wbrd_telemetry_t;
+
+typedef struct {
+    uint8_t protocol;                   /* WBRD_PROTOCOL_VERSION of the firmware */
+    uint8_t compiled_cap;               /* wbrd_board.duty_cap it was built with */
+    char build[WBRD_BUILD_LEN + 1];     /* build identity, NUL-terminated */
+} wbrd_info_t;
 
 typedef struct {
     uint8_t cause;  /* WBRD_RESET_* bits */
@@ -78,11 +94,14 @@ typedef struct {
 } wbrd_boot_t;
 
 typedef struct {
-    uint8_t type; /* WBRD_TYPE_COMMAND, _TELEMETRY, _BOOT (or _TEST in a test build) */
+    uint8_t type; /* WBRD_TYPE_COMMAND, _CAP, _INFO_REQUEST, _TELEMETRY, _BOOT, _INFO (or _TEST) */
     union {
         wbrd_command_t cmd;
+        uint8_t cap;      /* WBRD_TYPE_CAP */
+        uint8_t reserved; /* WBRD_TYPE_INFO_REQUEST: its byte 3 (must be 0) */
         wbrd_telemetry_t tel;
         wbrd_boot_t boot;
+        wbrd_info_t info;
         struct {
             uint8_t op;
             uint32_t arg;
@@ -91,7 +110,7 @@ typedef struct {
 } wbrd_frame_t;
 
 typedef struct {
-    uint8_t buf[WBRD_TELEMETRY_LEN];
+    uint8_t buf[WBRD_FRAME_MAX];
     uint8_t len;
     uint32_t crc_errors; /* corrupt frames seen */
 } wbrd_decoder_t;
@@ -103,6 +122,9 @@ bool wbrd_decoder_push(wbrd_decoder_t *d, uint8_t byte, wbrd_frame_t *out);
 void wbrd_encode_command(const wbrd_command_t *c, uint8_t out[WBRD_COMMAND_LEN]);
 void wbrd_encode_telemetry(const wbrd_telemetry_t *t, uint8_t out[WBRD_TELEMETRY_LEN]);
 void wbrd_encode_boot(const wbrd_boot_t *b, uint8_t out[WBRD_BOOT_LEN]);
+void wbrd_encode_cap(uint8_t cap, uint8_t out[WBRD_CAP_LEN]);
+void wbrd_encode_info_request(uint8_t out[WBRD_INFO_REQUEST_LEN]);
+void wbrd_encode_info(const wbrd_info_t *i, uint8_t out[WBRD_INFO_LEN]);
 #ifdef WBRD_TEST_HOOKS
 void wbrd_encode_test(uint8_t op, uint32_t arg, uint8_t out[WBRD_TEST_LEN]);
 #endif

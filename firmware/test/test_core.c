@@ -16,6 +16,7 @@
 #include "estop.h"
 #include "frame.h"
 #include "vacuum_model.h"
+#include "wbrd_config.h"
 
 static const char *golden_path;
 
@@ -43,15 +44,25 @@ static bool decode_one(const uint8_t *bytes, size_t n, wbrd_frame_t *f, uint32_t
     return got == 1;
 }
 
+/* A golden line's frame: its bytes (of length n), decoded as one frame of the given type. */
+static void golden_frame(const char *hex, uint8_t *bytes, size_t n, uint8_t type, wbrd_frame_t *f)
+{
+    uint32_t errs;
+    assert_int_equal(unhex(hex, bytes, 64), n);
+    assert_true(decode_one(bytes, n, f, &errs));
+    assert_int_equal(f->type, type);
+}
+
 static void test_golden_vectors(void **state)
 {
     (void)state;
     FILE *fp = fopen(golden_path, "r");
     assert_non_null(fp);
-    char line[512], hex[128];
-    int counts[5] = {0}, noncanonical = 0, x_crc_errors = 0;
+    char line[512], hex[256];
+    int counts[8] = {0}, noncanonical = 0, x_crc_errors = 0;
     while (fgets(line, sizeof line, fp)) {
-        uint8_t bytes[64], enc[WBRD_TELEMETRY_LEN];
+        uint8_t bytes[64], enc[WBRD_FRAME_MAX];
+        char build[64];
         int v[20];
         unsigned x;
         wbrd_frame_t f;
@@ -59,11 +70,11 @@ static void test_golden_vectors(void **state)
         if (line[0] == '#')
             continue;
         if (line[0] == 'K') {
-            assert_int_equal(sscanf(line, "K %127s %x", hex, &x), 2);
+            assert_int_equal(sscanf(line, "K %255s %x", hex, &x), 2);
             assert_int_equal(crc16_ccitt(bytes, unhex(hex, bytes, sizeof bytes), 0xFFFF), x);
             counts[0]++;
         } else if (line[0] == 'C') {
-            assert_int_equal(sscanf(line, "C %127s %d %d %d %d %d %d %d %d %d %d %d %x", hex, &v[0], &v[1], &v[2],
+            assert_int_equal(sscanf(line, "C %255s %d %d %d %d %d %d %d %d %d %d %d %x", hex, &v[0], &v[1], &v[2],
                                     &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &v[9], &v[10], &x), 13);
             size_t n = unhex(hex, bytes, sizeof bytes);
             assert_int_equal(n, WBRD_COMMAND_LEN);
@@ -82,9 +93,9 @@ static void test_golden_vectors(void **state)
             noncanonical += memcmp(enc, bytes, WBRD_COMMAND_LEN) != 0;
             counts[1]++;
         } else if (line[0] == 'T') {
-            assert_int_equal(sscanf(line, "T %127s %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d", hex,
+            assert_int_equal(sscanf(line, "T %255s %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d", hex,
                                     &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &v[9], &v[10],
-                                    &v[11], &v[12], &v[13], &v[14], &v[15], &v[16], &v[17], &v[18]), 20);
+                                    &v[11], &v[12], &v[13], &v[14], &v[15], &v[16], &v[17], &v[18], &v[19]), 21);
             size_t n = unhex(hex, bytes, sizeof bytes);
             assert_int_equal(n, WBRD_TELEMETRY_LEN);
             assert_true(decode_one(bytes, n, &f, &errs));
@@ -105,11 +116,12 @@ static void test_golden_vectors(void **state)
             assert_int_equal(t->errors, v[16]);
             assert_int_equal(t->rejected, v[17]);
             assert_int_equal(t->saturated, v[18]);
+            assert_int_equal(t->duty_cap, v[19]);
             wbrd_encode_telemetry(t, enc);
             assert_memory_equal(enc, bytes, WBRD_TELEMETRY_LEN);
             counts[2]++;
         } else if (line[0] == 'B') {
-            assert_int_equal(sscanf(line, "B %127s %d %d %d", hex, &v[0], &v[1], &v[2]), 4);
+            assert_int_equal(sscanf(line, "B %255s %d %d %d", hex, &v[0], &v[1], &v[2]), 4);
             size_t n = unhex(hex, bytes, sizeof bytes);
             assert_int_equal(n, WBRD_BOOT_LEN);
             assert_true(decode_one(bytes, n, &f, &errs));
@@ -120,8 +132,30 @@ static void test_golden_vectors(void **state)
             wbrd_encode_boot(&f.u.boot, enc);
             assert_memory_equal(enc, bytes, WBRD_BOOT_LEN);
             counts[4]++;
+        } else if (line[0] == 'P' || line[0] == 'Q') { /* cap frame, info request: one byte */
+            bool cap = line[0] == 'P';
+            size_t n = cap ? WBRD_CAP_LEN : WBRD_INFO_REQUEST_LEN;
+            assert_int_equal(sscanf(line + 1, " %255s %d", hex, &v[0]), 2);
+            golden_frame(hex, bytes, n, cap ? WBRD_TYPE_CAP : WBRD_TYPE_INFO_REQUEST, &f);
+            assert_int_equal(cap ? f.u.cap : f.u.reserved, v[0]);
+            if (cap)
+                wbrd_encode_cap(f.u.cap, enc);
+            else
+                wbrd_encode_info_request(enc);
+            if (cap || !v[0]) /* a request with its reserved byte set has no encoder */
+                assert_memory_equal(enc, bytes, n);
+            counts[cap ? 5 : 6]++;
+        } else if (line[0] == 'I') {
+            assert_int_equal(sscanf(line, "I %255s %d %d %63s", hex, &v[0], &v[1], build), 4);
+            golden_frame(hex, bytes, WBRD_INFO_LEN, WBRD_TYPE_INFO, &f);
+            assert_int_equal(f.u.info.protocol, v[0]);
+            assert_int_equal(f.u.info.compiled_cap, v[1]);
+            assert_string_equal(f.u.info.build, strcmp(build, "-") ? build : "");
+            wbrd_encode_info(&f.u.info, enc);
+            assert_memory_equal(enc, bytes, WBRD_INFO_LEN);
+            counts[7]++;
         } else if (line[0] == 'X') {
-            assert_int_equal(sscanf(line, "X %127s", hex), 1);
+            assert_int_equal(sscanf(line, "X %255s", hex), 1);
             size_t n = unhex(hex, bytes, sizeof bytes);
             assert_false(decode_one(bytes, n, &f, &errs));
             x_crc_errors += (int)errs;
@@ -129,14 +163,17 @@ static void test_golden_vectors(void **state)
         }
     }
     fclose(fp);
-    printf("golden: %d CRC, %d command, %d telemetry, %d boot, %d corrupt vectors\n", counts[0], counts[1],
-           counts[2], counts[4], counts[3]);
+    printf("golden: %d CRC, %d command, %d telemetry, %d boot, %d cap, %d info request, %d info, %d corrupt "
+           "vectors\n", counts[0], counts[1], counts[2], counts[4], counts[5], counts[6], counts[7], counts[3]);
     assert_int_equal(counts[0], 3);
     assert_int_equal(counts[1], 13);
-    assert_int_equal(counts[2], 6);
+    assert_int_equal(counts[2], 8);
     assert_int_equal(counts[4], 5);
-    assert_int_equal(counts[3], 5);
-    assert_int_equal(x_crc_errors, 4); /* the 4th has a broken type byte: no frame start, no CRC check */
+    assert_int_equal(counts[5], 4);
+    assert_int_equal(counts[6], 2);
+    assert_int_equal(counts[7], 3);
+    assert_int_equal(counts[3], 7);
+    assert_int_equal(x_crc_errors, 7);
     assert_int_equal(noncanonical, 1); /* seq 17: a direction bit on a zero duty decodes to 0 */
 }
 
@@ -177,7 +214,7 @@ static void test_decoder_fuzz_100k_streams(void **state)
             pool_len[i] = WBRD_TELEMETRY_LEN;
         }
     }
-    static const uint8_t alphabet[] = {0xA5, 0x5A, 0x01, 0x82, 0x00, 0xFF};
+    static const uint8_t alphabet[] = {0xA5, 0x5A, 0x01, 0x84, 0x00, 0xFF};
     wbrd_decoder_t d;
     wbrd_decoder_init(&d);
     static int expected[100000 * (MAX_SENT + 1)];
@@ -558,14 +595,21 @@ static void test_cut_estop_wire_stops_the_motors(void **state)
     assert_false(b.estop);
 }
 
+/* A fresh board (a reset) with this compiled cap, re-armed. */
+static void capped_board(uint8_t duty_cap)
+{
+    wbrd_board_config_t cfg;
+    spec_config(&cfg);
+    cfg.duty_cap = duty_cap;
+    wbrd_board_init(&b, &cfg);
+    assert_int_equal(wbrd_board_cap_in_force(&b), duty_cap); /* reset: the compiled cap */
+    assert_true(send(cmd(1, 0, 3, false)));
+}
+
 static void test_duty_cap_and_saturated_is_no_fault(void **state)
 {
     (void)state;
-    wbrd_board_config_t cfg;
-    spec_config(&cfg);
-    cfg.duty_cap = 100;
-    wbrd_board_init(&b, &cfg);
-    assert_true(send(cmd(1, 0, 3, false)));
+    capped_board(100);
     wbrd_command_t c = {.seq = 2, .duty = {255, -255, 99, -100, 101}, .pumps = 3, .enable = true};
     assert_true(send(c));
     const int16_t want[5] = {100, -100, 99, -100, 100};
@@ -587,6 +631,72 @@ static void test_duty_cap_and_saturated_is_no_fault(void **state)
     assert_int_equal(t.pumps, 3);
 }
 
+/* The run-time cap (the cap frame): clips every driven duty at once; lowered any time, raised
+ * only while no motor is driven; 0 refused; never above the compiled cap; at reset (a fresh
+ * init) the compiled cap again. */
+static void test_runtime_cap_frame(void **state)
+{
+    (void)state;
+    capped_board(200);
+    wbrd_command_t c = {.seq = 2, .duty = {255, -255, 81, -80, 10}, .pumps = 3, .enable = true};
+    assert_true(send(c));
+    assert_int_equal(b.duty[0], 200);
+    uint8_t frame[WBRD_CAP_LEN], out[WBRD_REPLY_MAX];
+    wbrd_encode_cap(80, frame);
+    assert_int_equal(rx_frame(frame, sizeof frame, out), WBRD_TELEMETRY_LEN); /* the reply: telemetry */
+    assert_int_equal(out[2], WBRD_TYPE_TELEMETRY);
+    assert_int_equal(out[16], 80);                   /* the cap in force */
+    const int16_t want[5] = {80, -80, 80, -80, 10};   /* clipped at once, no new command needed */
+    for (int j = 0; j < 5; j++)
+        assert_int_equal(b.duty[j], want[j]);
+    assert_int_equal(out[4], 80);
+    assert_false(wbrd_board_set_cap(&b, 120));       /* a raise while driving: refused */
+    assert_false(wbrd_board_set_cap(&b, 0));         /* 0: refused */
+    assert_int_equal(b.rejected, 2);
+    assert_int_equal(b.cap, 80);
+    assert_true(wbrd_board_set_cap(&b, 60));         /* lowering: any time */
+    assert_int_equal(b.duty[0], 60);
+    c.seq = 3;
+    assert_true(send(c));
+    assert_int_equal(b.duty[0], 60);
+    assert_true(send(cmd(4, 0, 3, false)));          /* enable 0: idle */
+    assert_true(wbrd_board_set_cap(&b, 255));        /* a raise while idle: accepted, min with compiled */
+    assert_int_equal(wbrd_board_cap_in_force(&b), 200);
+    c.seq = 5;
+    assert_true(send(c));
+    assert_int_equal(b.duty[0], 200);
+    uint32_t seq_before = b.seq, accepted = b.accepted;
+    assert_true(wbrd_board_set_cap(&b, 30));
+    assert_int_equal(b.seq, seq_before);             /* no sequence, no watchdog feed */
+    assert_int_equal(b.accepted, accepted);
+    capped_board(200);                               /* a reset: the compiled cap again */
+    wbrd_telemetry_t t;
+    wbrd_board_telemetry(&b, &t);
+    assert_int_equal(t.duty_cap, 200);
+}
+
+static void test_info_request(void **state)
+{
+    (void)state;
+    armed(0);
+    uint8_t req[WBRD_INFO_REQUEST_LEN], out[WBRD_REPLY_MAX];
+    wbrd_encode_info_request(req);
+    assert_int_equal(rx_frame(req, sizeof req, out), WBRD_INFO_LEN);
+    wbrd_frame_t f;
+    uint32_t errs;
+    assert_true(decode_one(out, WBRD_INFO_LEN, &f, &errs));
+    assert_int_equal(f.type, WBRD_TYPE_INFO);
+    assert_int_equal(f.u.info.protocol, WBRD_PROTOCOL_VERSION);
+    assert_int_equal(f.u.info.compiled_cap, 255);
+    assert_string_equal(f.u.info.build, WBRD_BUILD_ID);
+    req[3] = 1; /* byte 3 reserved: not answered */
+    uint16_t crc = crc16_ccitt(req + 2, 2, 0xFFFF);
+    req[4] = (uint8_t)(crc >> 8);
+    req[5] = (uint8_t)crc;
+    assert_int_equal(rx_frame(req, sizeof req, out), 0);
+    assert_int_equal(b.rejected, 0);
+}
+
 int main(int argc, char **argv)
 {
     golden_path = argc > 1 ? argv[1] : "test/golden_frames.txt";
@@ -605,6 +715,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_estop_filter_debounce),
         cmocka_unit_test(test_cut_estop_wire_stops_the_motors),
         cmocka_unit_test(test_duty_cap_and_saturated_is_no_fault),
+        cmocka_unit_test(test_runtime_cap_frame),
+        cmocka_unit_test(test_info_request),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -3,14 +3,19 @@ C header, so the board's constants have one source of truth, the same file the P
 core reads (``wbrd_bridge.board.board_params``). Run by firmware/Makefile into the build
 directory (never committed):
 
-    python3 firmware/tools/gen_config.py config/bridge.yaml firmware/build/tm4c1294/wbrd_config.h
+    python3 firmware/tools/gen_config.py config/bridge.yaml firmware/build/tm4c1294/wbrd_config.h [BUILD_ID]
 
 SI units in the YAML (s, kPa); the header has what the C needs (ms, kPa * 256, counts).
+BUILD_ID (the Makefile passes ``git describe --always --dirty``; default ``unknown``) becomes
+``WBRD_BUILD_ID``, the build identity the firmware's info frame reports (at most 24 of
+``A-Z a-z 0-9 . _ + -``; other characters become ``_``). The header is rewritten only when
+its text changes, so an unchanged commit rebuilds nothing.
 Needs only PyYAML (Debian python3-yaml, installed by scripts/setup_firmware.sh).
 """
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -33,7 +38,14 @@ FIELDS = {
 }
 
 
-def header(params: dict) -> str:
+BUILD_LEN = 24  # the info frame's build identity bytes (frame.h WBRD_BUILD_LEN)
+
+
+def build_id(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._+-]", "_", text.strip())[:BUILD_LEN] or "unknown"
+
+
+def header(params: dict, build: str = "unknown") -> str:
     missing = sorted(set(FIELDS) - set(params))
     if missing:
         raise SystemExit(f"gen_config: {SECTION} lacks {', '.join(missing)}")
@@ -52,6 +64,7 @@ def header(params: dict) -> str:
         lines.append(f"#define {name} {v}u /* {key}: {params[key]} */")
     if values["WBRD_SEAL_OFF_Q8"] >= values["WBRD_SEAL_ON_Q8"]:
         raise SystemExit("gen_config: need seal_off_kpa < seal_on_kpa")
+    lines.append(f'#define WBRD_BUILD_ID "{build_id(build)}" /* git describe of the source */')
     lines.append("#endif")
     return "\n".join(lines) + "\n"
 
@@ -59,7 +72,7 @@ def header(params: dict) -> str:
 def main(argv: list) -> int:
     src, out = Path(argv[1]), Path(argv[2])
     params = yaml.safe_load(src.read_text())[SECTION]["ros__parameters"]
-    text = header(params)
+    text = header(params, argv[3] if len(argv) > 3 else "unknown")
     if not out.exists() or out.read_text() != text:  # unchanged: keep the timestamp
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(text)

@@ -8,8 +8,8 @@ served by ``wbrd_board_emulator``, and the C firmware in QEMU (lm3s6965evb).
 A board kind for the conformance suite is a class with ``name``, ``power_on_cause`` (the
 boot frame's reset cause after a power-on: protocol.RESET_*), ``board_clock`` (True when it
 answers ``Link.clock_on``'s test frame with its own ms count, so timings are checked in board
-time), ``fd`` (the raw pty the tests read and write), ``estop_button(pressed)`` (True = the
-e-stop loop open) and ``close()``; add it to test_conformance.py's ``board`` fixture params.
+time), ``build()`` (the build identity its info frame reports), ``fd`` (the raw pty the tests
+read and write), ``estop_button(pressed)`` (True = the e-stop loop open) and ``close()``; add it to test_conformance.py's ``board`` fixture params.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ from wbrd_bridge.protocol import (
     Boot,
     Command,
     FrameDecoder,
+    Info,
     RawFrame,
     Telemetry,
     encode_command,
@@ -54,6 +55,15 @@ TM4C_ELF = FIRMWARE / "build" / "tm4c1294" / "wbrd_fw.elf"
 TEST_TYPE, TEST_LEN = 0x7E, 10
 TEST_FAULT, TEST_HANG, TEST_CLOCK_ON = 1, 2, 3  # PC -> board
 TEST_CLOCK, TEST_HANG_MS = 0x81, 0x82  # board -> PC: board ms of the telemetry just sent; hang -> watchdog ms
+
+
+def firmware_build_id() -> str:
+    """The build identity the firmware images were built with (WBRD_BUILD_ID in the generated
+    header, firmware/tools/gen_config.py): what their info frame must report."""
+    for line in (FIRMWARE / "build" / "wbrd_config.h").read_text().splitlines():
+        if line.startswith("#define WBRD_BUILD_ID "):
+            return line.split('"')[1]
+    raise AssertionError("no WBRD_BUILD_ID in firmware/build/wbrd_config.h")
 
 
 def hook_frame(op: int, arg: int = 0) -> bytes:
@@ -81,6 +91,7 @@ class Link:
         self.fd = fd
         self.dec = FrameDecoder(extra_types={TEST_TYPE: TEST_LEN})
         self.boots: List[Tuple[float, Boot]] = []
+        self.infos: List[Info] = []  # answers to info requests
         self.hang_ms: List[int] = []
         self.clock = False
         self._rx: List[list] = []  # [host time, Telemetry, board ms or None]
@@ -109,6 +120,8 @@ class Link:
                         self._rx.append([t, f, None])
                     elif isinstance(f, Boot):
                         self.boots.append((t, f))
+                    elif isinstance(f, Info):
+                        self.infos.append(f)
                     elif isinstance(f, RawFrame) and len(f.body) == TEST_LEN - 4:
                         op, arg = f.body[1], int.from_bytes(f.body[2:6], "big")
                         if op == TEST_CLOCK and self._rx and self._rx[-1][2] is None:
@@ -175,6 +188,7 @@ class Emulator:
     name = "emulator"
     power_on_cause = 0x01  # protocol.RESET_POWER_ON
     board_clock = False  # its clock is the host's
+    build = staticmethod(lambda: "python-board-core")  # wbrd_bridge.board.Board's build identity
 
     def __init__(self, tmp: Path):
         link = tmp / "tiva"
@@ -210,6 +224,7 @@ class Qemu:
     name = "qemu"
     power_on_cause = 0x80  # protocol.RESET_UNKNOWN: QEMU's lm3s6965 RESC always reads 0
     board_clock = True  # the test image reports its ms count (Link.clock_on)
+    build = staticmethod(firmware_build_id)
     _instances = itertools.count()
 
     def __init__(self, tmp: Path, icount: Optional[str] = None):
@@ -249,6 +264,7 @@ class Qemu:
         line = self.proc.stdout.readline()
         m = re.search(r"char device redirected to (/dev/pts/\d+)", line)
         assert m, f"QEMU did not report its pty: {line!r}"
+        self.path = m.group(1)  # the board's serial port, for a tool that opens it itself
         self.fd = os.open(m.group(1), os.O_RDWR | os.O_NOCTTY)
         tty.setraw(self.fd)
         wait_for(sock.exists, 10, what="QMP socket")
@@ -295,6 +311,7 @@ class Tiva:
     name = "tiva"
     power_on_cause = 0x01  # protocol.RESET_POWER_ON: the model's RESC.POR
     board_clock = False
+    build = staticmethod(firmware_build_id)
 
     def __init__(self, tmp: Path, *args: str):
         need(TM4C_ELF.exists(), f"{TM4C_ELF} not built")

@@ -38,7 +38,7 @@ def test_board_constants_are_generated_from_config(tmp_path):
     out = tmp_path / "wbrd_config.h"
     subprocess.run([sys.executable, str(GEN), str(src), str(out)], check=True)
     rows = [line.split() for line in out.read_text().splitlines() if line.startswith("#define WBRD_")]
-    defines = {r[1]: int(r[2].rstrip("u")) for r in rows if len(r) >= 3}
+    defines = {r[1]: int(r[2].rstrip("u")) for r in rows if len(r) >= 3 and r[2][0].isdigit()}
     p = yaml.safe_load(src.read_text())["/**/wbrd_board"]["ros__parameters"]
     assert defines["WBRD_WATCHDOG_MS"] == round(p["watchdog"] * 1000)
     assert defines["WBRD_SEAL_ON_Q8"] == round(p["seal_on_kpa"] * 256)

@@ -1,57 +1,29 @@
 """The C decoder (firmware/core/frame.c, via the host tool wbrd_decode) and the Python
-FrameDecoder turn the same mutated streams (commands, telemetry, boot frames) into the same
-frames and the same CRC-error count."""
+FrameDecoder turn the same mutated streams (commands, cap frames, info requests, telemetry,
+boot and info frames) into the same frames and the same CRC-error count."""
 
 import random
 import subprocess
 
 from boards import HOST_DECODE, need
 
+from wbrd_bridge.golden import describe
 from wbrd_bridge.protocol import (
     Boot,
-    Command,
     FrameDecoder,
+    Info,
     Telemetry,
     encode_boot,
+    encode_cap,
     encode_command,
+    encode_info,
     encode_telemetry,
+    info_request,
 )
 
 
 def _line(f):
-    b = lambda x: str(int(x))  # noqa: E731
-    if isinstance(f, Command):
-        return " ".join(
-            [
-                "C",
-                b(f.seq),
-                *map(b, f.duty),
-                *map(b, f.pumps),
-                b(f.enable),
-                b(f.estop),
-                b(f.estop_reset),
-                f"{f.reserved:x}",
-            ]
-        )
-    if isinstance(f, Boot):
-        return f"B {f.cause} {f.vector} {f.clock}"
-    return " ".join(
-        [
-            "T",
-            b(f.seq),
-            *map(b, f.duty),
-            *map(b, f.pumps),
-            *map(b, f.vacuum_kpa),
-            *map(b, f.sealed),
-            b(f.watchdog),
-            b(f.estop),
-            b(f.fault),
-            b(f.frame_error),
-            b(f.errors),
-            b(f.rejected),
-            b(f.saturated),
-        ]
-    )
+    return " ".join(describe(f))
 
 
 def test_c_and_python_decoders_agree_on_a_mutated_stream():
@@ -74,12 +46,20 @@ def test_c_and_python_decoders_agree_on_a_mutated_stream():
         )
     )
     frames += [encode_boot(Boot(0x20, 3)), encode_boot(Boot(0x88, 34, 2))]
+    frames += [encode_cap(80), encode_cap(255), info_request(), encode_info(Info(3, 200, "v3-1-gabc"))]
+    frames.append(
+        encode_telemetry(
+            Telemetry(3, (80, 0, 0, 0, -80), (1, 1), (4, 5), (False, False), *(False,) * 4, 0, 2, duty_cap=80)
+        )
+    )
     stream = bytearray()
     for _ in range(20000):
         r = rng.random()
         if r < 0.4:
             stream += bytes(
-                rng.choice(b"\xa5\x5a\x01\x82\x83\x00") if rng.random() < 0.5 else rng.randrange(256)
+                rng.choice(b"\xa5\x5a\x01\x02\x03\x84\x83\x85\x00")
+                if rng.random() < 0.5
+                else rng.randrange(256)
                 for _ in range(rng.randint(1, 10))
             )
         else:
@@ -94,4 +74,5 @@ def test_c_and_python_decoders_agree_on_a_mutated_stream():
     ).stdout.decode()
     assert c.splitlines() == py
     assert len(py) > 5000 and dec.crc_errors > 5000
-    assert sum(line.startswith("B") for line in py) > 100
+    for kind in "BPQIT":
+        assert sum(line.startswith(kind) for line in py) > 50, kind

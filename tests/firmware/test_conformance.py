@@ -10,6 +10,7 @@ there host time (pty latency included) bounds them from below only, as for the T
 image, whose chip clock follows the host's (at most 3 ms ahead, slower when the host is
 busy)."""
 
+import random
 import statistics
 import time
 
@@ -17,7 +18,17 @@ import pytest
 from boards import Emulator, Link, Qemu, Tiva, watchdog_trip
 
 from wbrd_bridge.board import board_params
-from wbrd_bridge.protocol import Boot, encode_command, make_frame, stop_frame
+from wbrd_bridge.protocol import (
+    PROTOCOL_VERSION,
+    TYPE_INFO_REQUEST,
+    Boot,
+    Info,
+    encode_cap,
+    encode_command,
+    info_request,
+    make_frame,
+    stop_frame,
+)
 
 FIGURES = {}
 
@@ -29,6 +40,7 @@ def board(request, tmp_path):
     link.name = b.name
     link.estop_button = b.estop_button
     link.power_on_cause = b.power_on_cause
+    link.build = b.build()
     link.read(0.15)  # the first periodic telemetry: the board runs
     if b.board_clock:
         link.clock_on()
@@ -245,11 +257,11 @@ def test_garbage_resync(board):
     bad = bytearray(cmd(2, (77, 0, 0, 0, 0)))
     bad[6] ^= 0x10
     stream = (
-        b"\x00\xa5\x5a\x82\xa5garbage\xa5" + bytes(bad) + b"\x5a\xa5" + cmd(2, (66, 0, 0, 0, 0)) + b"\xff" * 3
+        b"\x00\xa5\x5a\x84\xa5garbage\xa5" + bytes(bad) + b"\x5a\xa5" + cmd(2, (66, 0, 0, 0, 0)) + b"\xff" * 3
     )
     t = board.exchange(stream + cmd(3, (55, 0, 0, 0, 0)), window=0.05)
     assert t.seq == 3 and t.duty == (55, 0, 0, 0, 0) and t.rejected == 0
-    # two corrupt frames: the false start a5 5a 82 (a telemetry header) and the flipped frame
+    # two corrupt frames: the false start a5 5a 84 (a telemetry header) and the flipped frame
     assert t.errors == 2 and t.frame_error is False  # flagged in the reply to seq 2, cleared since
 
 
@@ -264,6 +276,62 @@ def test_round_trip(board):
         rtts.append(at - t0)
     FIGURES[f"rtt_median_ms[{board.name}]"] = statistics.median(rtts) * 1e3
     assert statistics.median(rtts) < 0.01
+
+
+def _clip(duty, cap):
+    return tuple(max(-cap, min(cap, d)) for d in duty)
+
+
+def test_duty_cap_frame_clips_every_applied_duty(board):
+    """The run-time cap (protocol: cap frame 0x02): at power-on (any reset) the cap in force
+    is the compiled one (config/bridge.yaml wbrd_board.duty_cap); a cap of 80 clips the duty
+    driven at once and every duty applied after it (40 random frames, each reply checked);
+    a raise while driving and a cap of 0 are refused; with enable = 0 (idle) a raise is
+    accepted, never above the compiled cap. The cap frame touches neither the sequence nor
+    the watchdog (the next command in sequence is accepted)."""
+    compiled = board_params()["duty_cap"]
+    (_, t), *_ = board.read(0.15)
+    assert t.watchdog and t.duty_cap == compiled  # reset: the compiled cap
+    board.exchange(stop_frame(1))
+    t = board.exchange(cmd(2, (200, -200, 100, -50, 255), (1, 0)))
+    assert t.duty == _clip((200, -200, 100, -50, 255), compiled) and t.duty_cap == compiled
+    t = board.exchange(encode_cap(80))
+    assert (t.duty_cap, t.duty, t.seq, t.rejected) == (80, (80, -80, 80, -50, 80), 2, 0)
+    rng = random.Random(23)
+    seq = 3
+    for _ in range(40):
+        duty = tuple(rng.randint(-255, 255) for _ in range(5))
+        t = board.exchange(cmd(seq, duty, (1, 0)))
+        assert (t.seq, t.duty, t.duty_cap) == (seq, _clip(duty, 80), 80), duty
+        assert max(abs(d) for d in t.duty) <= 80
+        seq += 1
+    t = board.exchange(encode_cap(120))  # a raise while driving: refused
+    assert (t.rejected, t.duty_cap, t.duty[0] != 0) == (1, 80, True)
+    t = board.exchange(encode_cap(60))  # lowering: any time
+    assert t.duty_cap == 60 and max(abs(d) for d in t.duty) <= 60
+    t = board.exchange(make_frame(bytes([0x02, 0])))  # cap 0: refused
+    assert (t.rejected, t.duty_cap) == (2, 60)
+    t = board.exchange(cmd(seq, enable=False))
+    seq += 1
+    t = board.exchange(encode_cap(255))  # idle: a raise is accepted, up to the compiled cap
+    assert (t.rejected, t.duty_cap, t.seq) == (2, compiled, seq - 1)
+    t = board.exchange(cmd(seq, (255, -255, 0, 0, 1)))
+    assert t.duty == _clip((255, -255, 0, 0, 1), compiled) and t.seq == seq
+
+
+def test_info_frame_reports_protocol_and_build(board):
+    """An info request is answered by one info frame: protocol v3, the compiled cap, the build
+    identity (the C images: the git describe they were built from; the Python core its own);
+    a request with its reserved byte set is not answered; neither changes the board's state."""
+    t0 = board.exchange(stop_frame(1))
+    board.send(info_request())
+    board.read(0.05)
+    assert board.infos == [Info(PROTOCOL_VERSION, board_params()["duty_cap"], board.build)]
+    board.send(make_frame(bytes([TYPE_INFO_REQUEST, 1])))
+    board.read(0.05)
+    assert len(board.infos) == 1
+    t = board.exchange(cmd(2, (10, 0, 0, 0, 0)))
+    assert (t.seq, t.rejected, t.errors, t.duty[0]) == (2, t0.rejected, t0.errors, 10)
 
 
 def teardown_module(module):

@@ -13,7 +13,8 @@ import time
 import pytest
 from boards import TEST_FAULT, TEST_HANG, TM4C_ELF, Link, Qemu, hook_frame, need
 
-from wbrd_bridge.protocol import RESET_FAULT, RESET_WATCHDOG, Boot, encode_command, stop_frame
+from wbrd_bridge.board import board_params
+from wbrd_bridge.protocol import RESET_FAULT, RESET_WATCHDOG, Boot, encode_cap, encode_command, stop_frame
 from wbrd_common import config as cfg
 
 HW_STAGE_S = float(cfg.load_param_file(cfg.config_dir() / "bridge.yaml", "wbrd_board")["hw_watchdog_stage"])
@@ -62,6 +63,27 @@ def test_hardfault_resets_and_reports_the_fault(qemu):
     print(f"\nHardFault -> boot frame after {(at - t0) * 1e3:.1f} ms host time: {boot.describe()}")
     after_reset(qemu)
     assert qemu.boots[-1][1] == boot  # repeated before the re-arm reply
+
+
+def test_a_reset_mid_walk_brings_the_compiled_cap_back_and_says_so(qemu):
+    """The run-time cap after a chip reset (protocol.py: back to the compiled cap, reported):
+    cap 80 while driving, a HardFault resets the chip; the boot frame comes first, then every
+    telemetry reports the compiled cap (config/bridge.yaml wbrd_board.duty_cap) with the
+    watchdog tripped (nothing driven), so a bridge that asked for 80 re-sends it before any
+    enable = 1 frame; re-sent, it clips again."""
+    compiled = board_params()["duty_cap"]
+    driving(qemu)
+    t = qemu.exchange(encode_cap(80))
+    assert t.duty_cap == 80 and t.duty[0] == 80
+    n = len(qemu.boots)
+    qemu.send(hook_frame(TEST_FAULT))
+    wait_boot(qemu, n + 1)
+    after = qemu.read(0.15)
+    assert after and all(t.duty_cap == compiled and t.watchdog and t.duty == (0,) * 5 for _, t in after)
+    qemu.exchange(stop_frame(7))
+    assert qemu.exchange(encode_cap(80)).duty_cap == 80
+    t = qemu.exchange(encode_command([120, -80, 0, 0, 40], (0, 1), 8))
+    assert t.duty == (80, -80, 0, 0, 40) and t.duty_cap == 80
 
 
 def test_main_loop_hang_resets_by_the_watchdog(qemu):

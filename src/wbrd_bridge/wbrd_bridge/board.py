@@ -37,7 +37,19 @@ same constant. Sealed with hysteresis: becomes True at >= ``seal_on_kpa``, False
 <= ``seal_off_kpa``. With the defaults (60 kPa, 0.1 s, 40/25 kPa) a cup seals
 0.1 * ln(3) = 0.110 s after its pump switches on.
 
-**Duty cap.** The board never drives |duty| above ``duty_cap`` (it clips).
+**Duty cap.** The board never drives |duty| above the cap in force, min(run-time cap,
+``duty_cap``) (it clips). The run-time cap is set by the PC's cap frame (``protocol.Cap``):
+a cap at or below the run-time cap is accepted at any time; a higher one only while the
+board drives no motor (watchdog tripped, e-stop latched, a fault, or the last accepted
+frame had enable = 0); 0 and a raise while driving are refused (``rejected``). A cap frame
+is answered by telemetry (its byte 16: the cap in force), does not feed the watchdog and
+does not touch the sequence. At reset (a new ``Board``, as the firmware's power-on or any
+chip reset) the run-time cap is ``duty_cap``, the compiled cap: the PC sees it in every
+telemetry and re-sends its own.
+
+**Info.** An info request (``protocol.InfoRequest``, byte 3 = 0) is answered by one info
+frame: ``PROTOCOL_VERSION``, the compiled cap, the build identity (``build``; the C
+firmware's is its ``git describe``).
 
 **Boot frame.** ``boot_frame()`` (``protocol.Boot``: reset cause, fault vector, clock) goes
 out once at power-on before the first telemetry (``PtyBoard`` sends it), and ``receive``
@@ -57,12 +69,17 @@ from wbrd_common import config as cfg
 
 from .protocol import (
     CLOCK_OK,
+    PROTOCOL_VERSION,
     RESET_POWER_ON,
     Boot,
+    Cap,
     Command,
     FrameDecoder,
+    Info,
+    InfoRequest,
     Telemetry,
     encode_boot,
+    encode_info,
     encode_telemetry,
 )
 
@@ -98,6 +115,7 @@ class BoardState:
     vacuum: List[float] = field(default_factory=lambda: [0.0, 0.0])  # kPa
     sealed: List[bool] = field(default_factory=lambda: [False, False])
     rejected: int = 0
+    cap: int = 255  # run-time duty cap (the PC's cap frame); in force: min(cap, Board.duty_cap)
 
 
 class Board:
@@ -111,6 +129,7 @@ class Board:
         safe_pumps: Tuple[int, int] = PUMPS_HOLD,
         duty_cap: int = 255,
         boot: Boot = Boot(RESET_POWER_ON, 0, CLOCK_OK),
+        build: str = "python-board-core",
     ):
         if not 0 <= seal_off_kpa < seal_on_kpa <= 255:
             raise ValueError(
@@ -122,6 +141,7 @@ class Board:
             raise ValueError(f"need 0 <= duty_cap <= 255, got {duty_cap}")
         self.duty_cap = int(duty_cap)
         self.boot = boot
+        self.build = build
         self.watchdog_s = watchdog_s
         self.vacuum_level_kpa = vacuum_level_kpa
         self.vacuum_tau_s = vacuum_tau_s
@@ -129,7 +149,8 @@ class Board:
         self.seal_off_kpa = seal_off_kpa
         self.safe_pumps = tuple(safe_pumps)
         self.decoder = FrameDecoder()
-        self.state = BoardState(pumps=self.safe_pumps)
+        self.state = BoardState(pumps=self.safe_pumps, cap=self.duty_cap)  # reset: the compiled cap
+        self.sensor_stuck: List[Optional[float]] = [None, None]  # per cup: a broken sensor's reading, kPa
         self.estop_input = False  # a board input (button): latches the e-stop while active
         self.fault_input = False  # any other board fault: PWM off, pumps hold while active
         self.saturated_input = False  # a vacuum sensor at its rail: reported, not a fault
@@ -146,9 +167,17 @@ class Board:
         CRC-valid command frame, accepted or refused)."""
         replies = []
         for frame in self.decoder.feed(data):
-            if not isinstance(frame, Command):
+            if isinstance(frame, InfoRequest):
+                if not frame.reserved:
+                    replies.append(self.info_frame())
+                continue
+            if not isinstance(frame, (Command, Cap)):
                 continue
             self.tick(now)  # a trip due before this frame happens first
+            if isinstance(frame, Cap):
+                self.set_cap(frame.cap)
+                replies.append(self.telemetry(now))
+                continue
             tripped = self.state.watchdog
             if self.handle(frame, now) and tripped:
                 replies.append(self.boot_frame())  # re-armed: why the board last reset
@@ -157,6 +186,27 @@ class Board:
 
     def boot_frame(self) -> bytes:
         return encode_boot(self.boot)
+
+    def info_frame(self) -> bytes:
+        return encode_info(Info(PROTOCOL_VERSION, self.duty_cap, self.build))
+
+    @property
+    def cap_in_force(self) -> int:
+        return min(self.state.cap, self.duty_cap)
+
+    def idle(self) -> bool:
+        """The board drives no motor whatever the last frame said."""
+        s = self.state
+        return s.watchdog or s.estop or s.fault or self._cmd is None or not self._cmd.enable
+
+    def set_cap(self, cap: int) -> bool:
+        """One cap frame -> accepted? (lowered-only safe: the module docstring)."""
+        s = self.state
+        if not 1 <= cap <= 255 or (cap > s.cap and not self.idle()):
+            return self._refuse()
+        s.cap = cap
+        self._drive()
+        return True
 
     def handle(self, cmd: Command, now: float) -> bool:
         """One CRC-valid command frame -> accepted? (the rules of the module docstring)."""
@@ -195,7 +245,10 @@ class Board:
         dt = 0.0 if self._t is None else max(now - self._t, 0.0)
         self._t = now
         for i in range(2):
-            if vacuum_kpa is not None:
+            stuck = self.sensor_stuck[i]
+            if stuck is not None:
+                s.vacuum[i] = float(stuck)
+            elif vacuum_kpa is not None:
                 s.vacuum[i] = float(vacuum_kpa[i])
             else:
                 target = self.vacuum_level_kpa if s.pumps[i] else 0.0
@@ -221,7 +274,7 @@ class Board:
         else:
             cmd = self._cmd
             assert cmd is not None  # armed implies a command was accepted
-            cap = self.duty_cap
+            cap = self.cap_in_force
             s.duty = tuple(max(-cap, min(cap, d)) for d in cmd.duty) if cmd.enable else (0,) * N
             s.pumps = tuple(cmd.pumps)
 
@@ -249,6 +302,7 @@ class Board:
             errors=errs & 0xFF,
             rejected=s.rejected & 0xFF,
             saturated=bool(self.saturated_input),
+            duty_cap=self.cap_in_force,
         )
         self._errors_seen = errs
         return t

@@ -2,7 +2,8 @@
 Algorithm 2 steps 6-19). Pure: bytes in, bytes out; no serial port, no rclpy.
 
 Algorithm 2 sends, per joint, the PWM high time |u| <= 255 and a direction bit, and the
-pump activation. The paper does not print a frame format, so this one is ours (v2). Every
+pump activation. The paper does not print a frame format, so this one is ours (v3,
+``PROTOCOL_VERSION``; v3 added the duty-cap and info frames and the cap in telemetry). Every
 multi-byte field is big-endian; every bit not listed below is reserved and must be 0 (the
 board refuses a command with a reserved bit set, see ``wbrd_bridge.board``).
 
@@ -20,11 +21,32 @@ Command, PC -> board, 14 bytes::
                            bits 3-7 reserved
     12-13 CRC-16/CCITT-FALSE of bytes 2..11
 
-Telemetry, board -> PC, 18 bytes (a reply to every CRC-valid command frame, accepted or
-refused, and unsolicited at the board's telemetry rate, 10 Hz)::
+Duty cap, PC -> board, 6 bytes (the run-time duty cap, e.g. a first-walk profile's)::
 
     0-1   0xA5 0x5A        sync
-    2     0x82             type (v2; v1 telemetry was 0x81, 10 bytes)
+    2     0x02             type
+    3     cap              counts, 1..255: the board drives |duty| <= min(cap, its compiled
+                           cap, ``wbrd_board.duty_cap`` in config/bridge.yaml)
+    4-5   CRC-16/CCITT-FALSE of bytes 2..3
+
+    Lowered-only safe: a cap at or below the run-time cap now is accepted at any time and
+    clips the duty driven at once; a higher cap only while the board drives no motor
+    (watchdog tripped, e-stop latched, a fault, or the last accepted command had enable = 0);
+    cap 0 and a raise while driving are refused (``rejected`` counts them). It neither feeds
+    the watchdog nor touches the sequence. Answered by a telemetry frame (byte 16: the cap
+    in force). **At reset** (power-on, any chip reset) the run-time cap is the compiled cap:
+    a PC that asked for a lower one sees the boot frame and the compiled cap in every
+    telemetry, re-sends its cap, and must not send enable = 1 until telemetry reports it.
+
+Info request, PC -> board, 6 bytes: ``0xA5 0x5A 0x03 0x00`` + CRC of bytes 2..3 (byte 3
+reserved: a request with it set is not answered). Answered by one info frame (no
+telemetry); changes nothing.
+
+Telemetry, board -> PC, 19 bytes (a reply to every CRC-valid command or cap frame, accepted
+or refused, and unsolicited at the board's telemetry rate, 10 Hz)::
+
+    0-1   0xA5 0x5A        sync
+    2     0x84             type (v3; v2 telemetry was 0x82, 18 bytes; v1 0x81, 10 bytes)
     3     seq              of the last command applied (accepted)
     4-8   duty j1..j5      |duty| driven now (0 when disabled, watchdog, e-stop, fault)
     9     direction bits   as in the command, of the duty driven now; bits 5-7 zero
@@ -38,8 +60,10 @@ refused, and unsolicited at the board's telemetry rate, 10 Hz)::
     12    rear vacuum      kPa below ambient, 0..255
     13    front vacuum     kPa below ambient, 0..255
     14    errors           corrupt frames (CRC), mod 256
-    15    rejected         CRC-valid command frames refused (reserved bits, sequence, stale), mod 256
-    16-17 CRC-16/CCITT-FALSE of bytes 2..15
+    15    rejected         CRC-valid command and cap frames refused (reserved bits, sequence,
+                           stale, cap), mod 256
+    16    duty cap         counts: the cap in force, min(run-time cap, compiled cap)
+    17-18 CRC-16/CCITT-FALSE of bytes 2..16
 
 Boot, board -> PC, 8 bytes: once at power-on before the first telemetry, and before the
 telemetry reply to every accepted re-arm frame (watchdog tripped -> armed, so the bridge
@@ -58,6 +82,16 @@ learns it at activation)::
                            16 MHz clock and drives no motor
     6-7   CRC-16/CCITT-FALSE of bytes 2..5
 
+Info, board -> PC, 31 bytes (the answer to an info request)::
+
+    0-1   0xA5 0x5A        sync
+    2     0x85             type
+    3     protocol         the protocol version the firmware speaks (``PROTOCOL_VERSION``)
+    4     compiled cap     counts: ``wbrd_board.duty_cap`` the firmware was built with
+    5-28  build            24 bytes ASCII, NUL-padded: the firmware's build identity (the
+                           C firmware: ``git describe --always --dirty`` at build time)
+    29-30 CRC-16/CCITT-FALSE of bytes 2..28
+
 Algorithm 2 as printed sets d = 1 when sign(u) > 1, which never holds; we send d = 1
 for u > 0 (the intent). Duty 0 sends direction 0.
 
@@ -74,14 +108,29 @@ from typing import List, Mapping, Optional, Sequence, Tuple, Union
 
 from wbrd_common.contract import DUTY_MAX, N_JOINTS  # 8-bit PWM, 5 joints
 
+PROTOCOL_VERSION = 3
 SYNC = b"\xa5\x5a"
 TYPE_COMMAND = 0x01
-TYPE_TELEMETRY = 0x82
+TYPE_CAP = 0x02
+TYPE_INFO_REQUEST = 0x03
+TYPE_TELEMETRY = 0x84
 TYPE_BOOT = 0x83
+TYPE_INFO = 0x85
 COMMAND_LEN = 14
-TELEMETRY_LEN = 18
+CAP_LEN = 6
+INFO_REQUEST_LEN = 6
+TELEMETRY_LEN = 19
 BOOT_LEN = 8
-_LEN = {TYPE_COMMAND: COMMAND_LEN, TYPE_TELEMETRY: TELEMETRY_LEN, TYPE_BOOT: BOOT_LEN}
+INFO_LEN = 31
+BUILD_LEN = 24  # info frame: build identity bytes
+_LEN = {
+    TYPE_COMMAND: COMMAND_LEN,
+    TYPE_CAP: CAP_LEN,
+    TYPE_INFO_REQUEST: INFO_REQUEST_LEN,
+    TYPE_TELEMETRY: TELEMETRY_LEN,
+    TYPE_BOOT: BOOT_LEN,
+    TYPE_INFO: INFO_LEN,
+}
 
 RESET_POWER_ON = 0x01
 RESET_EXTERNAL = 0x02
@@ -167,6 +216,33 @@ class Telemetry:
     errors: int  # corrupt frames, mod 256
     rejected: int  # valid-CRC frames refused (reserved bits, sequence, stale), mod 256
     saturated: bool = False  # a vacuum sensor at its rail (reported, not a fault)
+    duty_cap: int = DUTY_MAX  # counts: the cap in force on the board (min(run-time, compiled))
+
+
+@dataclass(frozen=True)
+class Cap:
+    """The duty-cap frame (PC -> board): the run-time cap, counts."""
+
+    cap: int
+
+
+@dataclass(frozen=True)
+class InfoRequest:
+    """The info request (PC -> board); ``reserved`` is its byte 3 (must be 0)."""
+
+    reserved: int = 0
+
+
+@dataclass(frozen=True)
+class Info:
+    """The board's answer to an info request: what firmware it runs."""
+
+    protocol: int  # protocol version the firmware speaks
+    compiled_cap: int  # counts: the firmware's compiled duty cap
+    build: str  # build identity (git describe of the firmware's source), <= BUILD_LEN ASCII
+
+    def describe(self) -> str:
+        return f"protocol v{self.protocol}, build {self.build or '(none)'}, compiled duty cap {self.compiled_cap}"
 
 
 @dataclass(frozen=True)
@@ -257,6 +333,31 @@ def stop_frame(seq: int) -> bytes:
     return encode_command([0] * N_JOINTS, (1, 1), seq, enable=False)
 
 
+def encode_cap(cap: int) -> bytes:
+    """The duty-cap frame: the board drives |duty| <= min(cap, its compiled cap) from now on
+    (a raise only while it drives no motor; see the module docstring). ProtocolError for a
+    cap outside 1..255. The bridge re-sends it after every boot frame and holds enable = 1
+    frames until ``cap_in_force(telemetry, cap)``."""
+    if isinstance(cap, bool) or not isinstance(cap, int) or not 1 <= cap <= DUTY_MAX:
+        raise ProtocolError(f"duty cap must be an integer 1..{DUTY_MAX}, got {cap!r}")
+    return make_frame(bytes([TYPE_CAP, cap]))
+
+
+def cap_in_force(t: Telemetry, cap: int) -> bool:
+    """The board's telemetry shows a cap no higher than ``cap`` in force (the PC may drive)."""
+    return t.duty_cap <= cap
+
+
+def info_request() -> bytes:
+    """The info request: the board answers with one ``Info`` frame."""
+    return make_frame(bytes([TYPE_INFO_REQUEST, 0]))
+
+
+def encode_info(i: Info) -> bytes:
+    build = i.build.encode("ascii")[:BUILD_LEN].ljust(BUILD_LEN, b"\0")
+    return make_frame(bytes([TYPE_INFO, i.protocol & 0xFF, i.compiled_cap & 0xFF]) + build)
+
+
 def encode_telemetry(t: Telemetry) -> bytes:
     status = (
         (t.sealed[0] << 0)
@@ -278,6 +379,7 @@ def encode_telemetry(t: Telemetry) -> bytes:
             *kpa,
             t.errors & 0xFF,
             t.rejected & 0xFF,
+            t.duty_cap & 0xFF,
         ]
     )
     return make_frame(body)
@@ -296,9 +398,18 @@ def encode_boot(b: Boot) -> bytes:
     return make_frame(bytes([TYPE_BOOT, b.cause & 0xFF, b.vector & 0xFF, b.clock & 0xFF]))
 
 
-def _decode_body(body: bytes) -> Union[Command, Telemetry, Boot]:
+Frame = Union[Command, Cap, InfoRequest, Telemetry, Boot, Info]
+
+
+def _decode_body(body: bytes) -> Frame:
     if body[0] == TYPE_BOOT:
         return Boot(body[1], body[2], body[3])
+    if body[0] == TYPE_CAP:
+        return Cap(body[1])
+    if body[0] == TYPE_INFO_REQUEST:
+        return InfoRequest(body[1])
+    if body[0] == TYPE_INFO:
+        return Info(body[1], body[2], body[3:].split(b"\0", 1)[0].decode("ascii", "replace"))
     if body[0] == TYPE_COMMAND:
         direction, pumps, flags = body[7], body[8], body[9]
         reserved = (
@@ -327,6 +438,7 @@ def _decode_body(body: bytes) -> Union[Command, Telemetry, Boot]:
         errors=body[12],
         rejected=body[13],
         saturated=bool(s & 64),
+        duty_cap=body[14],
     )
 
 
@@ -345,7 +457,7 @@ class FrameDecoder:
         self.dropped_bytes = 0
         self._max = max_buffer
 
-    def feed(self, data: bytes) -> List[Union[Command, Telemetry, Boot, RawFrame]]:
+    def feed(self, data: bytes) -> List[Union[Frame, RawFrame]]:
         self._buf += data
         out = []
         while True:
