@@ -57,3 +57,15 @@
     vacuum_saturated_counts: 4090  # ADC counts: a reading at or above is "sensor saturated" (reported, not a fault)
     vacuum_model_kpa: 60.0       # boards without sensors (QEMU, the emulator): the cup model's level ...
     vacuum_model_tau: 0.1        # s ... and time constant
+
+# The board check (wbrd_board_check --port PATH; the verdict in wbrd_bridge/board_check.py):
+# the port alone, safe frames only (enable = 0: every PWM off). The cups' thresholds are the
+# board's own (wbrd_board.seal_on_kpa / seal_off_kpa above).
+/**/wbrd_board_check:
+  ros__parameters:
+    listen: 1.0                  # s of unsolicited telemetry (the PC silent) to measure its rate
+    rate_min_hz: 7.0             # plausible telemetry rate: the firmware sends 10 Hz, +-30 % ...
+    rate_max_hz: 13.0            # ... (QEMU on a loaded 2-core host measured 8.4 Hz: its clock lags)
+    reply_timeout: 0.5           # s for the board's answer (info frame, boot frame)
+    frame_period: 0.05           # s between the check's safe frames (the board's watchdog: 0.25 s)
+    settle: 0.6                  # s with the pumps off (then on) before the cups are read (model tau 0.1 s)

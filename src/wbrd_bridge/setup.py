@@ -21,6 +21,7 @@ setup(
             'wbrd_bridge = wbrd_bridge.bridge_node:main',
             'wbrd_board_emulator = wbrd_bridge.board_emulator:main',
             'wbrd_bringup = wbrd_bridge.bringup_node:main',
+            'wbrd_board_check = wbrd_bridge.board_check_cli:main',
         ],
     },
 )

@@ -19,6 +19,12 @@ never stalls the board's loop (its watchdog is 250 ms). Options to drill a bring
 ``--dead-zone 0,0,0,20,12`` (counts per joint, or one value: below it a motor gets no
 voltage, as in the twin's ``wbrd_sim.motor``).
 
+**Broken vacuum sensor** (``--broken-vacuum rear|front[:zero|rail]``, a drill for
+``wbrd_board_check``): that cup's sensor reads 0 kPa whatever its pump does (``zero``, the
+default: a cut wire, a dead sensor) or sits at its rail (``rail``: the full-scale reading,
+``wbrd_board.vacuum_full_scale_kpa``, with the saturated flag), so the board check fails
+naming the cup.
+
 Signals (drills and fault tests): SIGUSR1 toggles a one-way link fault (every byte chunk
 from the PC arrives corrupted), SIGUSR2 toggles the board's e-stop input (a button: latches
 the e-stop while pressed). SIGSTOP/SIGCONT stall and resume the board as a hung firmware would.
@@ -31,7 +37,7 @@ import json
 import signal
 import sys
 import time
-from typing import Sequence
+from typing import Sequence, Tuple
 
 import numpy as np
 
@@ -41,6 +47,7 @@ from wbrd_common.contract import N_JOINTS
 from wbrd_common.motor import DcMotor
 
 from .board import Board, board_params
+from .board_check import CUPS
 from .bringup import FRONT, REAR, load_moment
 from .pty_board import PtyBoard
 
@@ -95,6 +102,22 @@ def _dead_zone(text: str) -> list:
     return v * N_JOINTS if len(v) == 1 else v
 
 
+BROKEN_MODES = ("zero", "rail")
+
+
+def _broken_vacuum(text: str) -> Tuple[int, str]:
+    cup, _, mode = text.partition(":")
+    if cup not in CUPS or (mode or "zero") not in BROKEN_MODES:
+        raise argparse.ArgumentTypeError(f"need rear|front[:zero|rail], got {text!r}")
+    return CUPS.index(cup), (mode or "zero")
+
+
+def break_sensor(board: Board, cup: int, mode: str, full_scale_kpa: float) -> None:
+    """Cup ``cup`` (0 rear, 1 front)'s sensor stuck at 0 kPa or at its rail (saturated)."""
+    board.sensor_stuck[cup] = 0.0 if mode == "zero" else full_scale_kpa
+    board.saturated_input = mode == "rail"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="wbrd_board_emulator", description=__doc__.splitlines()[0])
     ap.add_argument("--link", help="create this symlink to the pty slave")
@@ -105,11 +128,24 @@ def main(argv=None) -> int:
     ap.add_argument("--joint-states", action="store_true", help="joint model: publish joint_states")
     ap.add_argument("--reverse", type=_joint_list, default=[], help="joints wired reversed, e.g. 2,4")
     ap.add_argument("--dead-zone", type=_dead_zone, default=[0.0], help="counts, one or per joint")
+    ap.add_argument(
+        "--broken-vacuum",
+        type=_broken_vacuum,
+        default=None,
+        metavar="CUP[:MODE]",
+        help="rear|front, :zero (default, reads 0 kPa) or :rail (full scale, saturated)",
+    )
     a = ap.parse_args(argv)
     params = board_params()
     if a.watchdog is not None:
         params["watchdog_s"] = a.watchdog
     board = Board(**params)
+    if a.broken_vacuum is not None:
+        full_scale = cfg.load_param_file(cfg.config_dir() / "bridge.yaml", "wbrd_board")[
+            "vacuum_full_scale_kpa"
+        ]
+        cup, mode = a.broken_vacuum
+        break_sensor(board, cup, mode, float(full_scale))
     plant = camera = None
     if a.joint_states:
         robot = cfg.load_robot()

@@ -222,7 +222,7 @@ EXECUTABLES: Dict[str, Tuple[str, ...]] = {
     "wbrd_control": ("wbrd_controller",),
     "wbrd_sim": ("wbrd_sim",),
     "wbrd_vision": ("wbrd_camera",),
-    "wbrd_bridge": ("wbrd_bridge",),
+    "wbrd_bridge": ("wbrd_bridge", "wbrd_board_check"),
     "wbrd_bag": ("wbrd_recorder", "wbrd_player", "wbrd_foxglove"),
 }
 
