@@ -63,6 +63,7 @@
 # board's own (wbrd_board.seal_on_kpa / seal_off_kpa above).
 /**/wbrd_board_check:
   ros__parameters:
+    open_timeout: 3.0            # s trying to open the port (an emulator just started, a USB adapter plugged in)
     listen: 1.0                  # s of unsolicited telemetry (the PC silent) to measure its rate
     rate_min_hz: 7.0             # plausible telemetry rate: the firmware sends 10 Hz, +-30 % ...
     rate_max_hz: 13.0            # ... (QEMU on a loaded 2-core host measured 8.4 Hz: its clock lags)

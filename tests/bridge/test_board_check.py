@@ -10,12 +10,13 @@ this 2-core box): telemetry rate 9.9 Hz over 9-10 frames; vacuum 0 kPa with the 
 check takes about 3 s."""
 
 import dataclasses
+import re
 import signal
 import subprocess
 
 import pytest
 
-from graph_util import NO_DDS, board_emulator, executable, json_report, ros_env, wait_for
+from graph_util import NO_DDS, ROOT, board_emulator, executable, json_report, ros_env, wait_for
 from wbrd_bridge.board_check import Limits, Readings, evaluate, load_limits, report_lines
 from wbrd_bridge.protocol import RESET_POWER_ON, RESET_UNKNOWN, RESET_WATCHDOG, Boot, Info
 from wbrd_common import config as cfg
@@ -202,3 +203,19 @@ def test_limits_refuse_a_bad_section(tmp_path):
     with pytest.raises(Exception, match="rate_min_hz < rate_max_hz"):
         load_limits(tmp_path)
     assert isinstance(LIM, Limits)
+
+
+def test_the_readme_block_as_typed(tmp_path):
+    """The README's board-check block, run by bash from the repository root as a user types
+    it (its /tmp/wbrd_tiva moved into this test's directory): the sound emulator passes, the
+    one with a broken rear sensor fails naming the rear cup."""
+    readme = (ROOT / "README.md").read_text()
+    (block,) = [b for b in re.findall(r"```bash\n(.*?)```", readme, re.S) if "wbrd_board_check" in b]
+    script = block.replace("/tmp/wbrd_tiva", str(tmp_path / "tiva"))
+    r = subprocess.run(
+        ["bash", "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120, env=ros_env(NO_DDS)
+    )
+    out = r.stdout
+    assert out.count("board check: PASSED (8 of 8 plausible)") == 1, out + r.stderr
+    assert out.count("board check: FAILED (7 of 8 plausible)") == 1, out + r.stderr
+    assert "FAIL rear cup vacuum: 0 kPa with its pump on" in out

@@ -54,6 +54,7 @@ class BoardCheckParams:
     """``wbrd_board_check``'s timings and plausible ranges (config/bridge.yaml, section
     ``wbrd_board_check``)."""
 
+    open_timeout: float = param("keep trying to open the port this long", "s", ge=0.0, le=60.0)
     listen: float = param("listen to the unsolicited telemetry (its rate)", "s", gt=0.2, le=30.0)
     rate_min_hz: float = param("slowest plausible telemetry rate", "Hz", gt=0.0, le=1000.0)
     rate_max_hz: float = param("fastest plausible telemetry rate", "Hz", gt=0.0, le=1000.0)

@@ -16,7 +16,7 @@ trips when the check stops sending). Every frame it sends has enable = 0: it nev
 motor. Prints one line per check and one ``FAIL`` line per implausible one (the verdict:
 ``wbrd_bridge.board_check``; thresholds in config/bridge.yaml, sections
 ``wbrd_board_check`` and ``wbrd_board``); exit 0 only when every check is plausible, 1
-otherwise, 2 when the port cannot be opened. ``--json``: a last line with the readings and
+otherwise, 2 when the port cannot be opened (it keeps trying for ``open_timeout``). ``--json``: a last line with the readings and
 the checks as one JSON object.
 """
 
@@ -179,11 +179,16 @@ def main(argv=None) -> int:
 
     lim = load_limits()
     baud = a.baud or int(cfg.load_param_file(cfg.config_dir() / "bridge.yaml", "wbrd_bridge")["baud"])
-    try:
-        ser = serial.serial_for_url(a.port, baud, timeout=0.01, write_timeout=1.0, exclusive=True)
-    except (serial.SerialException, OSError, ValueError) as e:
-        print(f"wbrd_board_check: cannot open {a.port}: {e}", file=sys.stderr)
-        return 2
+    deadline = time.monotonic() + lim.params.open_timeout
+    while True:  # a port that appears a moment later (an emulator just started, a USB adapter)
+        try:
+            ser = serial.serial_for_url(a.port, baud, timeout=0.01, write_timeout=1.0, exclusive=True)
+            break
+        except (serial.SerialException, OSError, ValueError) as e:
+            if time.monotonic() >= deadline:
+                print(f"wbrd_board_check: cannot open {a.port}: {e}", file=sys.stderr)
+                return 2
+            time.sleep(0.1)
 
     def pumps_ok() -> str:
         if a.yes:
