@@ -2,7 +2,7 @@
 readings, and the command itself over a real pty against the board emulator — plausible on a
 sound board, and one clear FAIL line naming the cup on a board whose vacuum sensor is broken
 (``wbrd_board_emulator --broken-vacuum``) or naming the e-stop while it is pressed. The QEMU
-board's run: tests/firmware/test_board_check_qemu.py.
+board's run: tests/firmware/test_board_check_firmware.py.
 
 Measured (``bash scripts/test.sh -q tests/bridge/test_board_check.py -s``, the emulator on
 this 2-core box): telemetry rate 9.9 Hz over 9-10 frames; vacuum 0 kPa with the pumps off

@@ -315,7 +315,7 @@ class Tiva:
 
     def __init__(self, tmp: Path, *args: str):
         need(TM4C_ELF.exists(), f"{TM4C_ELF} not built")
-        link = tmp / "tiva"
+        link = self.link = tmp / "tiva"
         self.proc = subprocess.Popen(
             [
                 str(executable("wbrd_tiva_emu", "wbrd_tiva_emu")),
