@@ -219,3 +219,30 @@ def test_the_readme_block_as_typed(tmp_path):
     assert out.count("board check: PASSED (8 of 8 plausible)") == 1, out + r.stderr
     assert out.count("board check: FAILED (7 of 8 plausible)") == 1, out + r.stderr
     assert "FAIL rear cup vacuum: 0 kPa with its pump on" in out
+
+
+def test_ctrl_c_with_the_pumps_off_leaves_both_pumps_holding(emulator):
+    """Fault injected: Ctrl-C (SIGINT) while the check has both pumps off. The check sends the
+    safe frame at once (both pumps holding, every PWM off) and exits 130; the board's last
+    accepted frame is that one, before its watchdog (0.25 s) would have done the same."""
+    proc, link, applied = emulator
+    cmd = [str(executable("wbrd_bridge", "wbrd_board_check")), "--port", str(link), "--yes"]
+    chk = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, text=True, env=ros_env(NO_DDS), stdin=subprocess.DEVNULL
+    )
+    try:
+        wait_for(lambda: any(a.get("pumps") == [0, 0] for a in applied), 20, what="the pumps off")
+        chk.send_signal(signal.SIGINT)
+        out, _ = chk.communicate(timeout=20)
+    finally:
+        if chk.poll() is None:
+            chk.kill()
+            chk.wait(10)
+    assert chk.returncode == 130, out
+    assert "interrupted; sent the safe frame" in out
+    wait_for(lambda: any(a.get("event") == "watchdog" for a in applied), 5, what="the watchdog trip")
+    frames = [a for a in applied if "seq" in a]
+    assert frames[-1]["pumps"] == [1, 1] and frames[-1]["enable"] is False and frames[-1]["duty"] == [0] * 5
+    trip = [a for a in applied if a.get("event") == "watchdog"][-1]
+    assert trip["pumps"] == [1, 1] and trip["duty"] == [0] * 5
+    assert trip["t"] - frames[-1]["t"] >= 0.245  # the board's 0.25 s watchdog (host time: a lower bound)

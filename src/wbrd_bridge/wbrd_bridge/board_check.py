@@ -97,6 +97,7 @@ class Readings:
     duty_cap: Optional[int] = None  # the cap in force (telemetry)
     fault: bool = False  # a board fault flag in any telemetry
     estop_input: Optional[bool] = None  # True: pressed / loop open (the latch would not clear)
+    estop_latched_before: bool = False  # the board's e-stop was latched before the check reset it
     pumps_skipped: str = ""  # why the pumps were not switched (the operator declined, no TTY)
     vacuum_off: Optional[Tuple[int, int]] = None  # kPa, pumps off
     sealed_off: Optional[Tuple[bool, bool]] = None
@@ -182,6 +183,8 @@ def _estop(r: Readings) -> Check:
             "pressed",
             "the e-stop is pressed (or its loop is open): release it, or check its wiring to the board",
         )
+    if r.estop_latched_before:
+        return Check("e-stop input", "released (the check cleared the latch the board held)")
     return Check("e-stop input", "released")
 
 

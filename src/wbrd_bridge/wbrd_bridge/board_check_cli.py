@@ -12,7 +12,10 @@ re-arms the board with the safe frame (every PWM off, both pumps holding) to get
 frame (reset cause), sends an e-stop reset (enable = 0) to read the e-stop input, switches
 both pumps off and then on (asking first on a terminal; hold each cup on a flat surface),
 reads the link's error counters, and leaves the board with both pumps holding (its watchdog
-trips when the check stops sending). Every frame it sends has enable = 0: it never moves a
+trips when the check stops sending). Interrupted (Ctrl-C), it sends the safe frame (both pumps
+holding) before it exits 130; killed, the board's watchdog puts both pumps holding 0.25 s
+after the last frame (config/bridge.yaml ``wbrd_board.watchdog``). The e-stop reset it sends
+clears a latch the board held from an earlier e-stop request (the report says so). Every frame it sends has enable = 0: it never moves a
 motor. Prints one line per check and one ``FAIL`` line per implausible one (the verdict:
 ``wbrd_bridge.board_check``; thresholds in config/bridge.yaml, sections
 ``wbrd_board_check`` and ``wbrd_board``); exit 0 only when every check is plausible, 1
@@ -136,6 +139,8 @@ def collect(s: Session, lim: Limits, readings: Readings, pumps_ok: Callable[[], 
     r.boot = s.boots[n_boots] if len(s.boots) > n_boots else None
     if base is None and s.tel:
         base = s.tel[0][1]
+    if s.tel:
+        r.estop_latched_before = s.tel[-1][1].estop
     t = s.safe_frames((1, 1), ESTOP_PROBE_S, estop_reset=True)
     r.estop_input = None if t is None else t.estop
     r.pumps_skipped = pumps_ok()
@@ -198,8 +203,13 @@ def main(argv=None) -> int:
         return "" if _ask(PUMP_QUESTION.format(settle=lim.params.settle)) else "the operator declined"
 
     print(f"wbrd_board_check: {a.port} at {baud} baud", flush=True)
+    session = Session(ser, lim.params.frame_period)
     try:
-        r = collect(Session(ser, lim.params.frame_period), lim, Readings(port=a.port), pumps_ok)
+        r = collect(session, lim, Readings(port=a.port), pumps_ok)
+    except KeyboardInterrupt:  # Ctrl-C mid-check (pumps off?): both pumps holding at once
+        session.send(stop_frame((session.seq + 1) & 0xFF))
+        print("wbrd_board_check: interrupted; sent the safe frame (every PWM off, both pumps holding)")
+        return 130
     finally:
         ser.close()
     checks = evaluate(r, lim)
