@@ -8,7 +8,7 @@ served by ``wbrd_board_emulator``, and the C firmware in QEMU (lm3s6965evb).
 A board kind for the conformance suite is a class with ``name``, ``power_on_cause`` (the
 boot frame's reset cause after a power-on: protocol.RESET_*), ``board_clock`` (True when it
 answers ``Link.clock_on``'s test frame with its own ms count, so timings are checked in board
-time), ``build()`` (the build identity its info frame reports), ``fd`` (the raw pty the tests
+time), ``image`` (the firmware ELF it runs, None for the Python core), ``fd`` (the raw pty the tests
 read and write), ``estop_button(pressed)`` (True = the e-stop loop open) and ``close()``; add it to test_conformance.py's ``board`` fixture params.
 """
 
@@ -57,13 +57,13 @@ TEST_FAULT, TEST_HANG, TEST_CLOCK_ON = 1, 2, 3  # PC -> board
 TEST_CLOCK, TEST_HANG_MS = 0x81, 0x82  # board -> PC: board ms of the telemetry just sent; hang -> watchdog ms
 
 
-def firmware_build_id() -> str:
-    """The build identity the firmware images were built with (WBRD_BUILD_ID in the generated
-    header, firmware/tools/gen_config.py): what their info frame must report."""
-    for line in (FIRMWARE / "build" / "wbrd_config.h").read_text().splitlines():
-        if line.startswith("#define WBRD_BUILD_ID "):
-            return line.split('"')[1]
-    raise AssertionError("no WBRD_BUILD_ID in firmware/build/wbrd_config.h")
+def build_in_image(build: str, elf: Optional[Path]) -> bool:
+    """The build identity a board's info frame reported is the one compiled into the image it
+    runs (``elf``; the generated header may be newer than a stale image), NUL-terminated in
+    its read-only data; the Python board core (``elf`` None) reports its own."""
+    if elf is None:
+        return build == "python-board-core"
+    return bool(build) and build != "unknown" and build.encode() + b"\0" in elf.read_bytes()
 
 
 def hook_frame(op: int, arg: int = 0) -> bytes:
@@ -188,7 +188,7 @@ class Emulator:
     name = "emulator"
     power_on_cause = 0x01  # protocol.RESET_POWER_ON
     board_clock = False  # its clock is the host's
-    build = staticmethod(lambda: "python-board-core")  # wbrd_bridge.board.Board's build identity
+    image: Optional[Path] = None  # the Python board core: no firmware image
 
     def __init__(self, tmp: Path):
         link = tmp / "tiva"
@@ -224,7 +224,7 @@ class Qemu:
     name = "qemu"
     power_on_cause = 0x80  # protocol.RESET_UNKNOWN: QEMU's lm3s6965 RESC always reads 0
     board_clock = True  # the test image reports its ms count (Link.clock_on)
-    build = staticmethod(firmware_build_id)
+    image: Optional[Path] = QEMU_ELF
     _instances = itertools.count()
 
     def __init__(self, tmp: Path, icount: Optional[str] = None):
@@ -311,7 +311,7 @@ class Tiva:
     name = "tiva"
     power_on_cause = 0x01  # protocol.RESET_POWER_ON: the model's RESC.POR
     board_clock = False
-    build = staticmethod(firmware_build_id)
+    image: Optional[Path] = TM4C_ELF
 
     def __init__(self, tmp: Path, *args: str):
         need(TM4C_ELF.exists(), f"{TM4C_ELF} not built")

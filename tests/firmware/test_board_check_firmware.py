@@ -13,7 +13,7 @@ sealed pumps on (the ports' cup model); 0 corrupt, 0 refused frames."""
 import subprocess
 
 import pytest
-from boards import Qemu, Tiva, firmware_build_id
+from boards import Qemu, Tiva, build_in_image
 
 from graph_util import NO_DDS, executable, json_report, ros_env
 from wbrd_bridge.protocol import RESET_POWER_ON, RESET_UNKNOWN
@@ -45,7 +45,8 @@ def test_board_check_passes_on_the_firmware(board):
     # host time: measured 8.4-9.7 Hz with the other helpers loading this 2-core box (the
     # firmware's 100 ms period in QEMU's host-paced clock); bounded by the check's own range
     assert 7.0 <= got["rate_hz"] <= 13.0
-    assert got["info"] == {"protocol": 3, "compiled_cap": 255, "build": firmware_build_id()}
+    assert (got["info"]["protocol"], got["info"]["compiled_cap"]) == (3, 255)
+    assert build_in_image(got["info"]["build"], board.image), got["info"]
     cause = RESET_UNKNOWN if isinstance(board, Qemu) else RESET_POWER_ON  # QEMU's RESC reads 0
     assert got["boot"]["cause"] == cause and got["boot"]["clock"] == 0
     assert got["vacuum_off"] == [0, 0] and got["vacuum_on"][0] >= 55 and got["sealed_on"] == [True, True]

@@ -15,14 +15,13 @@ import statistics
 import time
 
 import pytest
-from boards import Emulator, Link, Qemu, Tiva, watchdog_trip
+from boards import Emulator, Link, Qemu, Tiva, build_in_image, watchdog_trip
 
 from wbrd_bridge.board import board_params
 from wbrd_bridge.protocol import (
     PROTOCOL_VERSION,
     TYPE_INFO_REQUEST,
     Boot,
-    Info,
     encode_cap,
     encode_command,
     info_request,
@@ -40,7 +39,7 @@ def board(request, tmp_path):
     link.name = b.name
     link.estop_button = b.estop_button
     link.power_on_cause = b.power_on_cause
-    link.build = b.build()
+    link.image = b.image
     link.read(0.15)  # the first periodic telemetry: the board runs
     if b.board_clock:
         link.clock_on()
@@ -326,7 +325,9 @@ def test_info_frame_reports_protocol_and_build(board):
     t0 = board.exchange(stop_frame(1))
     board.send(info_request())
     board.read(0.05)
-    assert board.infos == [Info(PROTOCOL_VERSION, board_params()["duty_cap"], board.build)]
+    (info,) = board.infos
+    assert (info.protocol, info.compiled_cap) == (PROTOCOL_VERSION, board_params()["duty_cap"])
+    assert build_in_image(info.build, board.image), info.build
     board.send(make_frame(bytes([TYPE_INFO_REQUEST, 1])))
     board.read(0.05)
     assert len(board.infos) == 1
