@@ -79,7 +79,7 @@ def test_every_access_is_to_a_clocked_modelled_peripheral():
 def test_uart0_runs_at_the_line_pace():
     """115200 baud 8N1 (10 bits a byte), as UART0 is programmed (IBRD/FBRD from the 120 MHz
     clock): the 14-byte command takes 1.215 ms on the line before the board can decode it,
-    its 18-byte reply 1.5625 ms, so the reply's last byte leaves >= 2.78 ms (chip time)
+    its 19-byte reply (protocol v3) 1.649 ms, so the reply's last byte leaves >= 2.86 ms (chip time)
     after the command's first; the firmware's own work adds little (< 1 ms)."""
     h = TivaHost()
     h.chip.run(0.05)
@@ -91,4 +91,4 @@ def test_uart0_runs_at_the_line_pace():
     chip.run(0.01)
     done = next(t for t, f in h.telemetry() if t > t0 and f.seq == 2) - t0  # its last byte out
     bits = 10 / 115200
-    assert 32 * bits - 1e-6 <= done <= 32 * bits + 0.001, done
+    assert 33 * bits - 1e-6 <= done <= 33 * bits + 0.001, done
