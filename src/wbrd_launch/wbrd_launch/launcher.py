@@ -12,6 +12,7 @@ import re
 import shlex
 import sys
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
@@ -19,7 +20,7 @@ from typing import Any, Dict, List, Optional, Sequence
 from wbrd_common import config as cfg
 from wbrd_common import scenarios
 
-from . import graph_plan, lifeline, scenario_list
+from . import bag_rescue, graph_plan, lifeline, scenario_list
 from .graph_plan import GraphOptions
 
 PROG_ENV = "WBRD_GRAPH_PROG"  # the wrapper script's name, for the usage text
@@ -64,8 +65,8 @@ options:
                               checked by --dry-run: config/bridge.yaml's port is printed then);
                               hil: where the twin links its pty (default: a fresh /tmp path)
   --video-device DEV          hw: V4L2 camera (default: config/vision.yaml)
-  --start                     hw, hil: start the gait on the first valid measurement (otherwise
-                              call the service /wbrd/wbrd_controller/start_gait)
+  --start                     hw, hil: arm and start the gait at the first measurement where the
+                              arm preconditions hold (otherwise: wbrd_ctl arm, then wbrd_ctl start)
   --bag DIR                   replay: bag folder (required in replay mode)
   --rate R                    replay: playback speed factor (default: as recorded)
   --loop                      replay: start again at the end
@@ -80,6 +81,9 @@ options:
                               topic:NAME[=N] or node:NAME[=all]; the recorder is always waited for
   --foxglove                  also start the live Foxglove bridge (ws://127.0.0.1:8765)
   --foxglove-port PORT        its port (default: config/recorder.yaml)
+  --profile NAME|FILE         a profile: a params file in config/profiles/ (first_walk: duty cap
+                              100 at the controller, the bridge and the board, 1.5x slower gait,
+                              Ts 8 s, one cycle); given before any --params, which win over it
   --params FILE               extra params file for every node (repeatable; --params-file,
                               as in ros2 run, is the same); key sections "/**/<node name>:"
                               since the nodes run in namespace /wbrd
@@ -120,6 +124,7 @@ _VALUED = (
     "--controller",
     "--cycles",
     "--scenario",
+    "--profile",
     "--measurement",
     "--port",
     "--video-device",
@@ -229,6 +234,11 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
     for f in params:
         if not os.path.isfile(f):
             raise UsageError(f"params file '{f}' does not exist")
+    if val.get("--profile") is not None:
+        try:
+            params.insert(0, str(scenarios.resolve_profile(val["--profile"], config).resolve()))
+        except cfg.ConfigError as exc:
+            raise UsageError(str(exc)) from None
     domain = val.get("--domain", env.get("ROS_DOMAIN_ID") or None)
     if domain is not None and not (WHOLE.match(domain) and int(domain) <= 232):
         raise UsageError("--domain must be 0..232")
@@ -353,11 +363,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     domain = s.domain if s.domain is not None else default_domain(s.mode)
     log_dir = Path(s.log_dir or tempfile.mkdtemp(prefix="wbrd_graph."))
     log_dir.mkdir(parents=True, exist_ok=True)
-    if s.options.record:
-        try:
-            Path(graph_plan.with_defaults(s.options, s.config).bag_dir).mkdir(parents=True, exist_ok=True)
-        except OSError:
-            pass  # the recorder reports it in one line and acts on its on_failure option
     sup = ProcessSupervisor(
         nodes,
         graph_plan.graph_mode(s.mode).ends_run,
@@ -365,6 +370,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         log_dir,
         duration=s.duration,
     )
+    if s.options.record:
+        bag_dir = Path(str(graph_plan.with_defaults(s.options, s.config).bag_dir))
+        try:
+            bag_dir.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            pass  # the recorder reports it in one line and acts on its on_failure option
+        since = time.time()
+        # the recorder died (killed, crashed): its bag recovered before the launcher exits
+        sup.after_failure["wbrd_recorder"] = lambda: bag_rescue.rescue(bag_dir, since, sup.say)
     sup.say(
         f"graph mode={s.mode} ROS_DOMAIN_ID={domain} namespace={graph_plan.contract.NAMESPACE} logs={log_dir}"
     )
