@@ -8,8 +8,8 @@ served by ``wbrd_board_emulator``, and the C firmware in QEMU (lm3s6965evb).
 A board kind for the conformance suite is a class with ``name``, ``power_on_cause`` (the
 boot frame's reset cause after a power-on: protocol.RESET_*), ``board_clock`` (True when it
 answers ``Link.clock_on``'s test frame with its own ms count, so timings are checked in board
-time), ``fd`` (the raw pty the tests read and write), ``estop_button(pressed)`` (True = the
-e-stop loop open) and ``close()``; add it to test_conformance.py's ``board`` fixture params.
+time), ``image`` (the firmware ELF it runs, None for the Python core), ``fd`` (the raw pty the tests
+read and write), ``estop_button(pressed)`` (True = the e-stop loop open) and ``close()``; add it to test_conformance.py's ``board`` fixture params.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ from wbrd_bridge.protocol import (
     Boot,
     Command,
     FrameDecoder,
+    Info,
     RawFrame,
     Telemetry,
     encode_command,
@@ -54,6 +55,15 @@ TM4C_ELF = FIRMWARE / "build" / "tm4c1294" / "wbrd_fw.elf"
 TEST_TYPE, TEST_LEN = 0x7E, 10
 TEST_FAULT, TEST_HANG, TEST_CLOCK_ON = 1, 2, 3  # PC -> board
 TEST_CLOCK, TEST_HANG_MS = 0x81, 0x82  # board -> PC: board ms of the telemetry just sent; hang -> watchdog ms
+
+
+def build_in_image(build: str, elf: Optional[Path]) -> bool:
+    """The build identity a board's info frame reported is the one compiled into the image it
+    runs (``elf``; the generated header may be newer than a stale image), NUL-terminated in
+    its read-only data; the Python board core (``elf`` None) reports its own."""
+    if elf is None:
+        return build == "python-board-core"
+    return bool(build) and build != "unknown" and build.encode() + b"\0" in elf.read_bytes()
 
 
 def hook_frame(op: int, arg: int = 0) -> bytes:
@@ -81,6 +91,7 @@ class Link:
         self.fd = fd
         self.dec = FrameDecoder(extra_types={TEST_TYPE: TEST_LEN})
         self.boots: List[Tuple[float, Boot]] = []
+        self.infos: List[Info] = []  # answers to info requests
         self.hang_ms: List[int] = []
         self.clock = False
         self._rx: List[list] = []  # [host time, Telemetry, board ms or None]
@@ -109,6 +120,8 @@ class Link:
                         self._rx.append([t, f, None])
                     elif isinstance(f, Boot):
                         self.boots.append((t, f))
+                    elif isinstance(f, Info):
+                        self.infos.append(f)
                     elif isinstance(f, RawFrame) and len(f.body) == TEST_LEN - 4:
                         op, arg = f.body[1], int.from_bytes(f.body[2:6], "big")
                         if op == TEST_CLOCK and self._rx and self._rx[-1][2] is None:
@@ -175,6 +188,7 @@ class Emulator:
     name = "emulator"
     power_on_cause = 0x01  # protocol.RESET_POWER_ON
     board_clock = False  # its clock is the host's
+    image: Optional[Path] = None  # the Python board core: no firmware image
 
     def __init__(self, tmp: Path):
         link = tmp / "tiva"
@@ -210,6 +224,7 @@ class Qemu:
     name = "qemu"
     power_on_cause = 0x80  # protocol.RESET_UNKNOWN: QEMU's lm3s6965 RESC always reads 0
     board_clock = True  # the test image reports its ms count (Link.clock_on)
+    image: Optional[Path] = QEMU_ELF
     _instances = itertools.count()
 
     def __init__(self, tmp: Path, icount: Optional[str] = None):
@@ -249,6 +264,7 @@ class Qemu:
         line = self.proc.stdout.readline()
         m = re.search(r"char device redirected to (/dev/pts/\d+)", line)
         assert m, f"QEMU did not report its pty: {line!r}"
+        self.path = m.group(1)  # the board's serial port, for a tool that opens it itself
         self.fd = os.open(m.group(1), os.O_RDWR | os.O_NOCTTY)
         tty.setraw(self.fd)
         wait_for(sock.exists, 10, what="QMP socket")
@@ -295,10 +311,11 @@ class Tiva:
     name = "tiva"
     power_on_cause = 0x01  # protocol.RESET_POWER_ON: the model's RESC.POR
     board_clock = False
+    image: Optional[Path] = TM4C_ELF
 
     def __init__(self, tmp: Path, *args: str):
         need(TM4C_ELF.exists(), f"{TM4C_ELF} not built")
-        link = tmp / "tiva"
+        link = self.link = tmp / "tiva"
         self.proc = subprocess.Popen(
             [
                 str(executable("wbrd_tiva_emu", "wbrd_tiva_emu")),
