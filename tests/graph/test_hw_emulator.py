@@ -20,7 +20,6 @@ from sensor_msgs.msg import JointState
 
 from graph_util import ROOT, board_emulator, ros_env, wait_for
 from wbrd_bag.bag_reader import read_messages
-from wbrd_common import config as cfg
 from wbrd_interfaces.msg import Actuation, BoardState
 
 pytestmark = pytest.mark.graph
@@ -75,7 +74,7 @@ def test_hw_graph_drives_the_emulated_board_until_the_safety_time_out(tmp_path, 
     assert "ignored SIGINT" not in text, text[-3000:]
     ctrl = (tmp_path / "logs" / "wbrd_controller.log").read_text()
     assert re.search(
-        rf"-> safe_stop at t=[0-9.]+: stall: joint_[1-5] at duty [+-]\d+ \(>= \d+ counts\) for [0-9.]+ s",
+        r"-> safe_stop at t=[0-9.]+: stall: joint_[1-5] at duty [+-]\d+ \(>= \d+ counts\) for [0-9.]+ s",
         ctrl,
     ), ctrl
     # the board drove the gait's duties, then the safe stop's: PWM 0, both pumps holding
