@@ -4,7 +4,7 @@ command, the graph found by its domain). In order: `status` while idle; `arm` re
 the reason while a precondition fails (the e-stop latched); `reset`; `arm` + `start` walk (a
 phase completes and the twin advances); `estop` mid-walk -> the board reports duty 0 with
 its e-stop flag, and every report after that one (the time from the call to that report is
-measured by benchmarks/estop_latency.py); `reset` + `arm` + `start` resumes;
+measured by benchmarks/operator_latency.py); `reset` + `arm` + `start` resumes;
 `stop` ends in the supervisor's safe stop; `params` reads the running nodes' parameters; and
 with no graph on a domain, a clear error."""
 
@@ -122,6 +122,16 @@ def test_the_console_drives_a_walk_in_hil(tmp_path):
         for cmd in ("arm", "start"):
             rc, out, _ = ctl(d, cmd)
             assert rc == 0, out
+        watch = subprocess.run(
+            [str(CTL), "--domain", str(d), "watch", "--count", "3", "--period", "0.2"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env=ros_env(d),
+        )
+        lines = watch.stdout.splitlines()
+        assert watch.returncode == 0 and len(lines) == 3, watch.stdout + watch.stderr
+        assert all(line.startswith("mode ") and "| e-stop off |" in line for line in lines), lines
         g.spin_until(lambda: "switching" in g.modes, 120, "a phase completed (mode switching)")
         assert max(g.advance) > 0.02, g.advance[-1]
         g.spin_until(lambda: g.modes[-1] in ("a", "b"), 60, "the next phase")

@@ -232,6 +232,7 @@ class ControllerNode(Node):
                     "repeated": self.loop.repeated,
                     "estop_latched": sup.estop_latched,
                     "armed": sup.armed,
+                    "require_arm": self.params.require_arm,
                     "phases_left": sup.phases_left,
                     "last_transition": last,
                     "controller": self.params.controller,

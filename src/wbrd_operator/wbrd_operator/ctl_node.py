@@ -150,16 +150,26 @@ class Console:
             self.executor.spin_once(timeout_sec=max(0.0, min(0.02, end - time.monotonic())))
 
     def _complete(self, nodes: List[str]) -> bool:
-        """Everything the nodes up should have told us has arrived."""
+        """Everything the graph should have told us has arrived: DDS discovers its processes
+        one by one (some a second after the others), so what is seen must account for what
+        must be there. Every graph but replay has a controller; a controller that requires an
+        arm (its diagnostics say so) runs with a bridge (hw, hil); a bridge or a twin reports
+        the board's state; the controller its mode."""
         if not nodes:
             return False
-        if "wbrd_controller" in nodes and (self.mode is None or "wbrd_controller" not in self.diagnostics):
+        if "wbrd_player" not in nodes and "wbrd_controller" not in nodes:
             return False
+        if "wbrd_controller" in nodes:
+            d = self.diagnostics.get("wbrd_controller")
+            if self.mode is None or d is None:
+                return False
+            if d.values.get("require_arm") == "True" and "wbrd_bridge" not in nodes:
+                return False
         if ("wbrd_bridge" in nodes or "wbrd_sim" in nodes) and self.board is None:
             return False
         return "wbrd_bridge" not in nodes or "wbrd_bridge" in self.diagnostics
 
-    def find_graph(self, timeout: float, settle: float = 0.5) -> List[str]:
+    def find_graph(self, timeout: float, settle: float = 0.3) -> List[str]:
         """Spin until the graph's nodes and their state have been heard: at most ``timeout``
         s, and the node list unchanged for ``settle`` s (DDS discovers the graph's processes
         one by one)."""
@@ -227,9 +237,12 @@ class Console:
         self.rclpy.try_shutdown(context=self.context)
 
 
+T0 = time.monotonic()  # module import: the console's own start (rclpy's import included)
+
+
 def _emit(args, text: str, obj: dict) -> None:
     if args.json:
-        print(json.dumps(obj))
+        print(json.dumps({**obj, "answered_in_s": round(time.monotonic() - T0, 3)}))
     else:
         print(text)
 

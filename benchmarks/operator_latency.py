@@ -1,4 +1,5 @@
-"""The operator's e-stop mid-walk -> the board applying duty 0, on a hil graph.
+"""The operator's console and e-stop on a hil graph: how fast ``wbrd_ctl status`` answers,
+and the e-stop mid-walk -> the board applying duty 0.
 
 Starts ``ros2_ws/wbrd_graph.sh hil --no-exit-when-done --no-record`` (the hw graph with the
 twin behind the serial link as robot + board) and, ``--trials`` times: ``reset``, ``arm``,
@@ -10,12 +11,17 @@ times two things from the moment the operation is called:
 * ``estop_to_board_duty0_ms``: the first ``board/state`` report (the bridge's telemetry of the
   board) with the e-stop flag and every duty 0.
 
-A warm client (the graph discovered once): what an open console or Foxglove sees; a fresh
-``wbrd_ctl estop`` process adds its start-up and DDS discovery (~1-2 s on this box). Prints
-progress on stderr and, as the LAST line of stdout, one JSON object with the medians and
-maxima of both (+ the trial count).
+A warm client (the graph discovered once): what an open console or Foxglove sees. Then, with
+the graph idle, ``--trials`` fresh ``wbrd_ctl status --json`` processes (what a user types):
 
-    .venv/bin/python benchmarks/estop_latency.py [--trials 5]
+* ``status_process_s``: the whole process, Python start-up and rclpy's import included;
+* ``status_answered_s``: from the console's module import to its answer (the process's own
+  figure, ``answered_in_s``: DDS discovery of the graph and the settle time of its node list).
+
+Prints progress on stderr and, as the LAST line of stdout, one JSON object with the medians
+and maxima (+ the trial count).
+
+    .venv/bin/python benchmarks/operator_latency.py [--trials 5]
 """
 
 from __future__ import annotations
@@ -100,6 +106,21 @@ def main() -> int:
                 f"trial {k + 1}: call {calls[-1]:.1f} ms, board duty 0 after {to_zero[-1]:.1f} ms",
                 file=sys.stderr,
             )
+        status_process, status_answered = [], []
+        ctl = ROOT / ".venv" / "lib" / "wbrd_operator" / "wbrd_ctl"
+        for k in range(a.trials):
+            t0 = time.monotonic()
+            r = subprocess.run(
+                [str(ctl), "--domain", str(domain), "--json", "status"], capture_output=True, text=True
+            )
+            status_process.append(time.monotonic() - t0)
+            got = json.loads(r.stdout.splitlines()[-1])
+            assert got["running"] and "wbrd_controller" in got["nodes"], got
+            status_answered.append(got["answered_in_s"])
+            print(
+                f"status {k + 1}: {status_process[-1]:.2f} s process, {status_answered[-1]:.2f} s answered",
+                file=sys.stderr,
+            )
     finally:
         con.close()
         graph.send_signal(signal.SIGINT)
@@ -111,6 +132,10 @@ def main() -> int:
                 "estop_call_ms_max": round(max(calls), 1),
                 "estop_to_board_duty0_ms_median": round(statistics.median(to_zero), 1),
                 "estop_to_board_duty0_ms_max": round(max(to_zero), 1),
+                "status_process_s_median": round(statistics.median(status_process), 2),
+                "status_process_s_max": round(max(status_process), 2),
+                "status_answered_s_median": round(statistics.median(status_answered), 2),
+                "status_answered_s_max": round(max(status_answered), 2),
                 "trials": len(calls),
             }
         )
