@@ -13,6 +13,8 @@
     frame_height: 480
     exposure: 100.0              # v4l2: fixed exposure (driver units; auto exposure off)
     white_balance: 4600.0        # v4l2: fixed white balance temperature (K; auto WB off)
+    gain: -1.0                   # v4l2: fixed gain (driver units; < 0: left as the camera has it)
+    # every control set is read back and the start-up log says what the camera accepted
     overlay: false               # publish camera/overlay (markers, chain, angles)
     method: hsv                  # marker pipeline: hsv (this package's) | literal (paper Algorithm 1 as printed)
     diagnostics_period: 1.0      # s
@@ -22,6 +24,10 @@
     reference_hint: true
     reference_max_age: 0.25      # s: an older reference (controller stopped, no gait) is ignored
     calibration_file: ""         # optional params file written by wbrd_calibrate (overrides calibration.*)
+    # The rig's calibration (wbrd_calibrate's default --out, in config/): the hw graph passes it
+    # as calibration_file when it exists; the node logs it and refuses one made for frames of
+    # another size or another camera (calibration.image_size, calibration.camera_name).
+    rig_calibration: vision_calibration.yaml
 
     # ------------------------------------------------------------------ colours
     # OpenCV HSV (H 0..179, S and V 0..255). One hue window per marker colour; pixels must
@@ -128,3 +134,5 @@
       homography: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # undistorted px -> plane (x fwd, z up) m
       zero_offsets_deg: [0.0, 0.0, 0.0, 0.0, 0.0]                    # subtracted from the joints
       white_balance: [1.0, 1.0, 1.0]                                 # R, G, B gains (wbrd_calibrate white)
+      image_size: [0, 0]                                             # w, h it was made from (0 = not recorded)
+      camera_name: ""                                                # V4L2 card name ('' = not recorded)

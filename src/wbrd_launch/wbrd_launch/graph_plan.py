@@ -51,6 +51,7 @@ class GraphOptions:
     exit_when_done: bool = True  # sim: the controller exits 0 after its cycles
     port: Optional[str] = None  # hw: the TIVA board's serial port
     video_device: Optional[str] = None  # hw: V4L2 camera
+    calibration_file: Optional[str] = None  # hw: the rig's camera calibration (None: none found)
     start: bool = False  # hw: start the gait on the first valid measurement
     bag: Optional[str] = None  # replay: bag folder
     rate: Optional[float] = None  # replay: playback speed factor
@@ -189,7 +190,11 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                 NodeRule("wbrd_controller", lambda o: _controller(o) + _armed_start(o)),
                 NodeRule(
                     "wbrd_camera",
-                    lambda o: ["source:=v4l2"] + _opt("device", o.video_device),
+                    lambda o: (
+                        ["source:=v4l2"]
+                        + _opt("device", o.video_device)
+                        + _opt("calibration_file", o.calibration_file)
+                    ),
                     # --measurement joint_states: another process measures (the board
                     # emulator's joint model, a motion-capture system): no camera node
                     when=lambda o: o.measurement != "joint_states",
@@ -266,10 +271,17 @@ def default_bag_dir(config: Optional[Path] = None, params_files: Sequence[str] =
 
 def with_defaults(options: GraphOptions, config: Optional[Path] = None, mode: str = "sim") -> GraphOptions:
     """``options`` with what the graph itself must know filled in from the params files
-    (config/ and the extra files): the ``measurement`` (it decides whether the camera node
+    (config/ and the extra files): in hw the camera's calibration file (``rig_calibration`` of
+    config/vision.yaml, when it exists in config/), the ``measurement`` (it decides whether the camera node
     runs: the twin's setting in sim and hil, ``image`` on the robot, where config/sim.yaml
     has no say) and the recorder's ``output_dir``."""
     o = options
+    if mode == "hw" and o.calibration_file is None:
+        # the rig's calibration (config/vision.yaml rig_calibration, in config/) when it exists
+        name = str(cfg.load_node_params("wbrd_camera", o.params_files, cfg_dir=config)["rig_calibration"])
+        path = Path(config if config is not None else cfg.config_dir()) / name
+        if name and path.is_file():
+            o = replace(o, calibration_file=str(path.resolve()))
     if o.measurement is None and mode == "hw":
         o = replace(o, measurement="image")
     elif o.measurement is None:

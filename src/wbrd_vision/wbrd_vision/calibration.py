@@ -150,6 +150,54 @@ def plane_homography(
     return h / h[2, 2]
 
 
+def pose_plane_points(
+    link_lengths: Sequence[float],
+    joints: Sequence[float],
+    origin: Sequence[float] = (0.0, 0.0),
+    pitch: float = 0.0,
+) -> np.ndarray:
+    """The 7 markers' plane positions (x forward, z up, m) of the chain at joint angles
+    ``joints`` (rad, the contract's sign: positive = next link pitches down), rear tip at
+    ``origin``, rear link pitched up by ``pitch``: link i+1 leaves at T_i - theta_i."""
+    lengths = np.asarray(link_lengths, float).ravel()
+    q = np.asarray(joints, float).ravel()
+    if q.size != lengths.size - 1:
+        raise ValueError(f"need {lengths.size - 1} joint angles, got {q.size}")
+    t = pitch - np.r_[0.0, np.cumsum(q)]
+    steps = lengths[:, None] * np.c_[np.cos(t), np.sin(t)]
+    return np.asarray(origin, float).reshape(1, 2) + np.r_[np.zeros((1, 2)), np.cumsum(steps, axis=0)]
+
+
+def marker_homography(
+    image_pts: np.ndarray,
+    link_lengths: Sequence[float],
+    joints: Sequence[float],
+    origin: Sequence[float] = (0.0, 0.0),
+    calib: Optional[Calibration] = None,
+) -> Tuple[np.ndarray, float]:
+    """Homography from the markers of the robot held at a known pose (no hand-typed points).
+
+    ``image_pts``: the 7 centroids (px, NaN = not seen) of one frame; the plane points come
+    from :func:`pose_plane_points`. The pose must bend the chain (a straight chain puts every
+    marker on one line: no homography). Returns (H, worst residual in m over the markers)."""
+    img = np.asarray(image_pts, float).reshape(-1, 2)
+    plane = pose_plane_points(link_lengths, joints, origin)
+    ok = np.all(np.isfinite(img), axis=1)
+    if img.shape[0] != plane.shape[0] or ok.sum() < 4:
+        raise ValueError(f"markers seen: {int(ok.sum())} of {plane.shape[0]}; need at least 4")
+    chord = plane[ok] - plane[ok].mean(axis=0)
+    if np.linalg.svd(chord, compute_uv=False)[-1] < 1e-3 * np.abs(chord).max():
+        raise ValueError("the pose puts the seen markers on one line: bend the chain (e.g. the arch)")
+    h = plane_homography(img[ok], plane[ok], calib)
+    pts = (
+        undistort_points(img[ok], calib.camera_matrix, calib.dist_coeffs)
+        if (calib is not None and calib.camera_matrix is not None)
+        else img[ok]
+    )
+    resid = float(np.abs(apply_homography(h, pts) - plane[ok]).max())
+    return h, resid
+
+
 # ---------------------------------------------------------------------- zero offsets
 def zero_offsets(samples: Sequence[np.ndarray], min_valid: int = 5) -> np.ndarray:
     """Per-joint offsets (rad) = median of the angles measured at the zero pose.
@@ -179,15 +227,34 @@ def white_balance_gains(frames) -> np.ndarray:
     return np.mean(med) / med
 
 
+_IDENTITY = ("image_size", "camera_name")  # what a file is for: one file per camera and size
+
+
 def write_calibration(path: Path, updates: Mapping[str, Any]) -> Dict[str, Any]:
-    """Merge ``updates`` (calibration.* keys) into a ROS params file keyed by node name."""
+    """Merge ``updates`` (calibration.* keys) into a ROS params file keyed by node name.
+
+    ``image_size`` ([w, h]) and ``camera_name`` say what the file is for; merging entries made
+    for another size or camera into it is refused (ValueError): one file per camera."""
     path = Path(path)
     doc: Dict[str, Any] = {}
     if path.is_file():
         doc = yaml.safe_load(path.read_text()) or {}
     sec = doc.setdefault(NODE_NAME, {}).setdefault("ros__parameters", {}).setdefault("calibration", {})
+    for k in _IDENTITY:
+        old, new = sec.get(k), updates.get(k)
+        if k == "image_size" and new is not None:
+            new = [int(x) for x in np.asarray(new).ravel()]
+        if old and new and old != new:
+            raise ValueError(
+                f"{path} is the calibration of {k} {old}, this one is {new}: write it to another file (--out)"
+            )
     for k, v in updates.items():
-        sec[k] = [float(x) for x in np.asarray(v, float).ravel()]
+        if k == "camera_name":
+            sec[k] = str(v) or sec.get(k, "")
+        elif k == "image_size":
+            sec[k] = [int(x) for x in np.asarray(v).ravel()]
+        else:
+            sec[k] = [float(x) for x in np.asarray(v, float).ravel()]
     path.parent.mkdir(parents=True, exist_ok=True)
     header = "# Written by wbrd_calibrate; loaded by wbrd_camera via its calibration_file parameter.\n"
     path.write_text(header + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))

@@ -53,6 +53,7 @@ class CameraNode(Node):
         if typed.calibration_file:
             self.params = merge(self.params, load_param_file(typed.calibration_file, NODE_NAME))
         self.cfg = VisionConfig.from_params(self.params)
+        self.calib_text = calibration_text(typed.calibration_file, self.cfg.calibration)
         v = vision_config(self.params)
         self.method = VisionMethod(v.method)
         self.pipe = MarkerPipeline(self.cfg)
@@ -82,6 +83,7 @@ class CameraNode(Node):
                             "fps": v.fps,
                             "exposure": v.exposure,
                             "white_balance": v.white_balance,
+                            "gain": v.gain if v.gain >= 0 else None,
                         }
                         if self.source_kind == "v4l2"
                         else {}
@@ -89,6 +91,17 @@ class CameraNode(Node):
                 )
             except SourceError as exc:
                 raise ConfigError(str(exc)) from exc
+            # a calibration made for another frame size or camera is refused before any frame
+            self.cfg.calibration.check(
+                self.src.frame_size(), getattr(self.src, "name", ""), typed.calibration_file
+            )
+            if self.source_kind == "v4l2":
+                from .sources import controls_text
+
+                accepted = controls_text(self.src.controls)
+                refused = "REFUSED" in accepted
+                log = self.get_logger().warning if refused else self.get_logger().info
+                log(f"wbrd_camera: V4L2 {v.device} ({self.src.name or '?'}) controls: {accepted}")
             self.create_timer(1.0 / v.fps, self._on_timer)
         self._stats_reset()
         self._last_answer: Optional[tuple] = None  # (stamp, angles) of the last frame processed
@@ -99,7 +112,7 @@ class CameraNode(Node):
         self.create_timer(v.diagnostics_period, self._publish_diagnostics)
         self.get_logger().info(
             f"wbrd_camera: source={self.source_kind} method={self.method.value} "
-            f"overlay={bool(self.pub_overlay)} calibration={typed.calibration_file or '-'}"
+            f"overlay={bool(self.pub_overlay)} calibration={self.calib_text}"
         )
 
     # ------------------------------------------------------------------ frames
@@ -145,6 +158,10 @@ class CameraNode(Node):
         t0 = time.perf_counter()
         angles = np.full(5, np.nan)
         m = None
+        if rgb is not None and self.cfg.calibration.image_size not in (None, rgb.shape[1::-1]):
+            # a topic frame of another size than the calibration's: NaN, never a wrong angle
+            self._error(f"frame {rgb.shape[1]}x{rgb.shape[0]} is not the calibration's {self.calib_text}")
+            rgb = None
         if rgb is not None:
             try:
                 if self.method is VisionMethod.LITERAL:
@@ -231,6 +248,25 @@ class CameraNode(Node):
     def close(self) -> None:
         if self.src is not None:
             self.src.close()
+
+
+def calibration_text(path: str, c) -> str:
+    """'<path> (640x480, camera 'X': intrinsics, homography, zero offsets, white balance)' or '-'."""
+    if not path:
+        return "-"
+    parts = [
+        name
+        for name, on in (
+            ("intrinsics", c.camera_matrix is not None),
+            ("homography", c.homography is not None),
+            ("zero offsets", bool(np.any(c.zero_offsets))),
+            ("white balance", not np.allclose(c.white_balance, 1.0)),
+        )
+        if on
+    ]
+    size = f"{c.image_size[0]}x{c.image_size[1]}" if c.image_size else "any size"
+    cam = f", camera {c.camera_name!r}" if c.camera_name else ""
+    return f"{path} ({size}{cam}: {', '.join(parts) or 'nothing calibrated'})"
 
 
 def main(args=None):

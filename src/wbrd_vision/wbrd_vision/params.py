@@ -166,6 +166,17 @@ class CalibrationParams:
         length=3,
         gt=0.0,
     )
+    image_size: Tuple[int, ...] = param(
+        "width, height of the frames this calibration was made from ([0, 0] = not recorded); "
+        "the node refuses frames of another size",
+        "px",
+        length=2,
+        ge=0,
+    )
+    camera_name: str = param(
+        "the camera this calibration was made with (V4L2 card name, '' = not recorded); "
+        "the node refuses a V4L2 camera of another name"
+    )
 
 
 @dataclass(frozen=True)
@@ -183,6 +194,7 @@ class VisionParams:
     white_balance: float = param(
         "v4l2: fixed white balance temperature (auto off)", "K", ge=1000.0, le=15000.0
     )
+    gain: float = param("v4l2: fixed gain (< 0: the camera's own is left)", "driver units", ge=-1.0)
     overlay: bool = param("publish camera/overlay")
     method: str = param("marker pipeline", choices=tuple(m.value for m in VisionMethod))
     diagnostics_period: float = param("period of /diagnostics", "s", gt=0.0, le=60.0)
@@ -195,6 +207,10 @@ class VisionParams:
     )
     calibration_file: str = param(
         "params file written by wbrd_calibrate (overrides calibration.*); empty = none"
+    )
+    rig_calibration: str = param(
+        "hw graph: this file in config/ is passed as calibration_file when it exists "
+        "(wbrd_calibrate's default output)"
     )
     hsv: HsvParams = section("colour thresholds")
     blobs: BlobParams = section("blob filter")
@@ -224,6 +240,24 @@ class Calibration:
     homography: Optional[np.ndarray] = None  # 3x3, undistorted px -> plane (x fwd, z up) m
     zero_offsets: np.ndarray = field(default_factory=lambda: np.zeros(5))  # rad
     white_balance: np.ndarray = field(default_factory=lambda: np.ones(3))  # R, G, B gains
+    image_size: Optional[Tuple[int, int]] = None  # (w, h) of the frames it was made from
+    camera_name: str = ""  # V4L2 card name of the camera it was made with
+
+    def check(self, size: Optional[Tuple[int, int]] = None, camera: str = "", where: str = "") -> None:
+        """Refuse frames of another size, or a camera of another name, than the ones this
+        calibration was made from (ConfigError naming both)."""
+        what = f"calibration {where}".strip()
+        if size is not None and self.image_size is not None and tuple(size) != self.image_size:
+            raise ConfigError(
+                f"{what} was made for {self.image_size[0]}x{self.image_size[1]} frames, "
+                f"the camera gives {size[0]}x{size[1]}: recalibrate (wbrd_calibrate) or set "
+                "frame_width/frame_height"
+            )
+        if camera and self.camera_name and camera != self.camera_name:
+            raise ConfigError(
+                f"{what} was made with camera {self.camera_name!r}, this one is {camera!r}: "
+                "recalibrate (wbrd_calibrate ... --camera DEV)"
+            )
 
     @classmethod
     def from_params(cls, c: Mapping[str, Any]) -> Calibration:
@@ -244,12 +278,17 @@ class Calibration:
         wb = np.asarray(c.get("white_balance", (1.0, 1.0, 1.0)), dtype=float).ravel()
         if wb.shape != (3,) or not np.all(np.isfinite(wb)) or np.any(wb <= 0):
             raise ConfigError("calibration.white_balance must have 3 positive numbers")
+        size = tuple(int(x) for x in c.get("image_size", (0, 0)))
+        if len(size) != 2:
+            raise ConfigError("calibration.image_size must be [width, height]")
         return cls(
             camera_matrix=k,
             dist_coeffs=d if k is not None else None,
             homography=h,
             zero_offsets=z,
             white_balance=wb,
+            image_size=(size[0], size[1]) if all(size) else None,
+            camera_name=str(c.get("camera_name", "")),
         )
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Optional, Tuple
+from typing import Dict, Optional, Tuple
 
 import cv2
 import numpy as np
@@ -32,6 +32,13 @@ class FolderSource:
             raise SourceError(f"no images ({', '.join(IMAGE_EXT)}) in folder {path!r}")
         self.loop = loop
         self.i = 0
+
+    def frame_size(self) -> Tuple[int, int]:
+        """(width, height) of the first image."""
+        im = cv2.imread(str(self.files[0]), cv2.IMREAD_COLOR)
+        if im is None:
+            raise SourceError(f"cannot read image {self.files[0]}")
+        return im.shape[1], im.shape[0]
 
     def read(self) -> Optional[Tuple[np.ndarray, float]]:
         if self.i >= len(self.files):
@@ -59,6 +66,9 @@ class VideoSource:
             raise SourceError(f"cannot open video {path!r}")
         self.loop = loop
 
+    def frame_size(self) -> Tuple[int, int]:
+        return int(self.cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(self.cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+
     def read(self) -> Optional[Tuple[np.ndarray, float]]:
         ok, bgr = self.cap.read()
         if not ok and self.loop:
@@ -72,8 +82,57 @@ class VideoSource:
         self.cap.release()
 
 
+def v4l2_name(device: str) -> str:
+    """The V4L2 card name of ``device`` (/sys/class/video4linux/videoN/name), '' if unknown."""
+    dev = Path(f"/dev/video{device}" if str(device).isdigit() else str(device))
+    try:
+        return (Path("/sys/class/video4linux") / dev.resolve().name / "name").read_text().strip()
+    except OSError:
+        return ""
+
+
+# what V4L2Source sets, in order: (name, OpenCV property); values asked -> read back
+V4L2_CONTROLS = (
+    ("buffer_size", cv2.CAP_PROP_BUFFERSIZE),
+    ("width", cv2.CAP_PROP_FRAME_WIDTH),
+    ("height", cv2.CAP_PROP_FRAME_HEIGHT),
+    ("fps", cv2.CAP_PROP_FPS),
+    ("auto_exposure", cv2.CAP_PROP_AUTO_EXPOSURE),
+    ("exposure", cv2.CAP_PROP_EXPOSURE),
+    ("gain", cv2.CAP_PROP_GAIN),
+    ("auto_white_balance", cv2.CAP_PROP_AUTO_WB),
+    ("white_balance", cv2.CAP_PROP_WB_TEMPERATURE),
+)
+
+
+def set_controls(cap, asked: Dict[str, Optional[float]]) -> Dict[str, Tuple[float, float, bool]]:
+    """Set each control of ``asked`` (names of V4L2_CONTROLS; None = leave) and read it back:
+    name -> (asked, read back, accepted). A control counts as accepted when ``cap.set``
+    succeeded and the value read back is the one asked (within 1 %, fps 0.5 Hz)."""
+    out: Dict[str, Tuple[float, float, bool]] = {}
+    for name, prop in V4L2_CONTROLS:
+        want = asked.get(name)
+        if want is None:
+            continue
+        ok = bool(cap.set(prop, float(want)))
+        got = float(cap.get(prop))
+        tol = 0.5 if name == "fps" else max(0.01 * abs(float(want)), 1e-6)
+        out[name] = (float(want), got, ok and abs(got - float(want)) <= tol)
+    return out
+
+
+def controls_text(report: Dict[str, Tuple[float, float, bool]]) -> str:
+    """'width 640 ok, exposure 100 -> 156 REFUSED, ...' (what the camera accepted)."""
+    return ", ".join(
+        f"{k} {a:g} ok" if acc else f"{k} {a:g} -> {g:g} REFUSED" for k, (a, g, acc) in report.items()
+    )
+
+
 class V4L2Source:
-    """A V4L2 camera with fixed exposure and white balance and a frame queue of 1."""
+    """A V4L2 camera with fixed exposure, gain and white balance and a frame queue of 1.
+
+    Every control set is read back (``self.controls``: name -> (asked, read back, accepted);
+    ``controls_text``), so what the camera accepted is reported, not assumed."""
 
     def __init__(
         self,
@@ -83,20 +142,31 @@ class V4L2Source:
         fps: float = 20.0,
         exposure: float = 100.0,
         white_balance: float = 4600.0,
+        gain: Optional[float] = None,
     ):
         dev = int(device) if str(device).isdigit() else device
         self.cap = cv2.VideoCapture(dev, cv2.CAP_V4L2)
         if not self.cap.isOpened():
             raise SourceError(f"cannot open V4L2 device {device!r}")
-        c = self.cap
-        c.set(cv2.CAP_PROP_BUFFERSIZE, 1)
-        c.set(cv2.CAP_PROP_FRAME_WIDTH, width)
-        c.set(cv2.CAP_PROP_FRAME_HEIGHT, height)
-        c.set(cv2.CAP_PROP_FPS, fps)
-        c.set(cv2.CAP_PROP_AUTO_EXPOSURE, 1)  # V4L2: 1 = manual
-        c.set(cv2.CAP_PROP_EXPOSURE, exposure)
-        c.set(cv2.CAP_PROP_AUTO_WB, 0)
-        c.set(cv2.CAP_PROP_WB_TEMPERATURE, white_balance)
+        self.name = v4l2_name(str(device))
+        self.controls = set_controls(
+            self.cap,
+            {
+                "buffer_size": 1,
+                "width": width,
+                "height": height,
+                "fps": fps,
+                "auto_exposure": 1,  # V4L2: 1 = manual
+                "exposure": exposure,
+                "gain": gain,
+                "auto_white_balance": 0,
+                "white_balance": white_balance,
+            },
+        )
+
+    def frame_size(self) -> Tuple[int, int]:
+        """What the camera gives (read back), not what was asked."""
+        return int(self.cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(self.cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
 
     def read(self) -> Optional[Tuple[np.ndarray, float]]:
         if not self.cap.grab():
