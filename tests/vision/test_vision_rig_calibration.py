@@ -232,3 +232,15 @@ def test_camera_node_logs_the_calibration_and_refuses_a_wrong_resolution(tmp_pat
         node.stop()
     assert rc == 2, log
     assert "was made for 320x240 frames, the camera gives 640x480" in log, log
+
+
+def test_advance_meter_needs_a_homography_and_both_tips():
+    from wbrd_vision.floor import AdvanceMeter
+
+    assert not AdvanceMeter(Calibration()).enabled
+    h = np.diag([0.01, -0.01, 1.0])  # 1 px = 1 cm, image v down = plane z down
+    meter = AdvanceMeter(Calibration(homography=h))
+    pts = np.c_[np.linspace(100.0, 160.0, 7), np.full(7, 50.0)]
+    assert np.isnan(meter.update(np.where(np.arange(7)[:, None] == 0, np.nan, pts)))  # rear tip unseen
+    assert meter.update(pts) == 0.0  # the first frame with both tips: the start
+    assert meter.update(pts + [12.0, 3.0]) == pytest.approx(0.12)

@@ -169,6 +169,14 @@ TOPICS: Dict[str, Topic] = {
             "twin: distance the robot advanced toward +x since reset, m",
         ),
         Topic(
+            "camera/advance",
+            "std_msgs/msg/Float64",
+            SENSOR,
+            "camera with a floor homography: distance the mid-point of the end markers advanced "
+            "toward +x since the first frame both were seen, m (NaN: not both seen); one per frame; "
+            "the hardware's sim/advance",
+        ),
+        Topic(
             "camera/overlay",
             "sensor_msgs/msg/Image",
             IMAGE,
@@ -210,9 +218,10 @@ NODE_IO: Dict[str, Dict[str, Tuple[str, ...]]] = {
         "optional": ("camera/image_raw", "joint_states", "actuation", "board/state"),
     },
     "wbrd_camera": {
-        "pub": ("joint_states", "camera/overlay", "/diagnostics"),
+        "pub": ("joint_states", "camera/advance", "camera/overlay", "/diagnostics"),
         "sub": ("camera/image_raw", "reference"),
-        "optional": ("camera/overlay", "camera/image_raw", "reference"),
+        # camera/advance with a homography (calibration) only
+        "optional": ("camera/advance", "camera/overlay", "camera/image_raw", "reference"),
     },
     "wbrd_bridge": {
         "pub": ("board/state", "/diagnostics"),

@@ -5,12 +5,15 @@ Thin node around wbrd_vision.pipeline (pure). Sources (parameter ``source``):
 * ``topic`` (default in the graph): sensor_msgs/Image on ``camera/image_raw`` (the twin's
   rgb8 frames; bgr8/rgba8/bgra8 accepted too);
 * ``v4l2``: a camera (``device``), fixed exposure and white balance, frame queue of 1;
-* ``video``: a file (``path``), played at ``fps``; ``folder``: images in ``path`` (sorted).
+* ``video``: a file (``path``), played at its own rate and stamps (the file's frame times;
+  ``fps`` when the file has none); ``folder``: images in ``path`` (sorted), at ``fps``.
 
 Publishes, per input frame, exactly one ``joint_states`` (sensor_msgs/JointState, joint_1..
 joint_5 rear -> front, rad, NaN = not trusted) stamped with the frame's capture time (the
 image header stamp for ``topic``), even when every joint is NaN: the controller is frame-driven
-and the twin waits for one command per frame. Optional ``camera/overlay`` (``overlay: true``),
+and the twin waits for one command per frame. With a homography (calibration) also ``camera/advance`` per frame (std_msgs/Float64, m: the
+mid-point of the end markers toward +x since the first frame both were seen; NaN when not;
+the hardware's ``sim/advance``). Optional ``camera/overlay`` (``overlay: true``),
 ``/diagnostics`` every ``diagnostics_period`` (fps, detection rate, valid joints, latency).
 Subscribes to the controller's ``reference`` (``reference_hint``): the last one, moved on by its
 rate to the frame's stamp, is the prior of a joint rebuilt from a hidden marker (the pipeline's
@@ -34,6 +37,7 @@ from rclpy.time import Time
 from wbrd_common import ros as wros
 from wbrd_common.config import ConfigError, load_param_file, merge
 
+from .floor import AdvanceMeter
 from .hint import ReferenceHint
 from .literal import literal_angles
 from .params import NODE_NAME, VisionConfig, VisionMethod, VisionParams, vision_config
@@ -59,6 +63,8 @@ class CameraNode(Node):
         self.pipe = MarkerPipeline(self.cfg)
         self.pub_js = wros.create_pub(self, "joint_states")
         self.pub_overlay = wros.create_pub(self, "camera/overlay") if v.overlay else None
+        self.advance = AdvanceMeter(self.cfg.calibration)  # distance on the floor (homography)
+        self.pub_advance = wros.create_pub(self, "camera/advance") if self.advance.enabled else None
         self.pub_diag = wros.create_pub(self, "/diagnostics")
         self.source_kind = v.source
         self.hint = ReferenceHint(v.reference_max_age)  # the prior of a rebuilt joint
@@ -102,7 +108,9 @@ class CameraNode(Node):
                 refused = "REFUSED" in accepted
                 log = self.get_logger().warning if refused else self.get_logger().info
                 log(f"wbrd_camera: V4L2 {v.device} ({self.src.name or '?'}) controls: {accepted}")
-            self.create_timer(1.0 / v.fps, self._on_timer)
+            # a video plays at its own rate (its stamps keep the file's spacing in any case)
+            rate = float(getattr(self.src, "fps", 0.0) or 0.0) if self.source_kind == "video" else 0.0
+            self.create_timer(1.0 / (rate if 0.0 < rate <= 1000.0 else v.fps), self._on_timer)
         self._stats_reset()
         self._last_answer: Optional[tuple] = None  # (stamp, angles) of the last frame processed
         self.n_repeated = 0  # frames received again with the stamp just answered
@@ -149,9 +157,12 @@ class CameraNode(Node):
         from std_msgs.msg import Header
 
         now = self.get_clock().now()
-        stamp = Time(
-            nanoseconds=now.nanoseconds - int(max(time.time() - t_cap, 0.0) * 1e9), clock_type=now.clock_type
-        )
+        age = time.time() - t_cap
+        if self.source_kind != "video":
+            age = max(age, 0.0)  # a live frame is never from the future
+        # a video's frame keeps its time in the file (its stamps keep the recording's spacing,
+        # a few ms ahead of the clock when the timer fires early)
+        stamp = Time(nanoseconds=now.nanoseconds - int(age * 1e9), clock_type=now.clock_type)
         self._handle(rgb, Header(stamp=stamp.to_msg(), frame_id="camera"))
 
     def _handle(self, rgb: Optional[np.ndarray], header) -> None:
@@ -182,6 +193,11 @@ class CameraNode(Node):
         if angles.shape != (5,):
             angles = np.full(5, np.nan)
         self.pub_js.publish(wros.joint_state(header.stamp, position=angles))
+        if self.pub_advance is not None:
+            from std_msgs.msg import Float64
+
+            adv = self.advance.update(m.points) if m is not None else float("nan")
+            self.pub_advance.publish(Float64(data=float(adv)))
         self._last_answer = ((header.stamp.sec, header.stamp.nanosec), angles)
         dt = time.perf_counter() - t0
         self.n_frames += 1

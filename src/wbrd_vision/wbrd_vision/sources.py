@@ -57,6 +57,10 @@ class FolderSource:
 
 
 class VideoSource:
+    """A recorded video, played at its own stamps: a frame's capture time is the first frame's
+    wall time plus the frame's position in the file (CAP_PROP_POS_MSEC), so the stamps keep
+    the recording's spacing whatever the pace of ``read``; ``fps`` is the file's (0: unknown)."""
+
     def __init__(self, path: str, loop: bool = False):
         if not Path(path).is_file():
             raise SourceError(f"video file not found: {path!r}")
@@ -65,18 +69,33 @@ class VideoSource:
         if not self.cap.isOpened():
             raise SourceError(f"cannot open video {path!r}")
         self.loop = loop
+        self.fps = float(self.cap.get(cv2.CAP_PROP_FPS) or 0.0)
+        self._t0: Optional[float] = None  # wall time of the first frame
+        self._lap = 0.0  # s of the file played in earlier loops
 
     def frame_size(self) -> Tuple[int, int]:
         return int(self.cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(self.cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
 
+    def _position(self) -> float:
+        """The frame just read's time in the file, s (from its index when the container has
+        no timestamps)."""
+        ms = float(self.cap.get(cv2.CAP_PROP_POS_MSEC))
+        if ms > 0.0 or self.fps <= 0.0:
+            return ms * 1e-3
+        return (float(self.cap.get(cv2.CAP_PROP_POS_FRAMES)) - 1.0) / self.fps
+
     def read(self) -> Optional[Tuple[np.ndarray, float]]:
         ok, bgr = self.cap.read()
         if not ok and self.loop:
+            self._lap += self._position() + (1.0 / self.fps if self.fps > 0 else 0.0)
             self.cap.set(cv2.CAP_PROP_POS_FRAMES, 0)
             ok, bgr = self.cap.read()
         if not ok:
             return None
-        return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), time.time()
+        t = self._lap + self._position()
+        if self._t0 is None:
+            self._t0 = time.time() - t
+        return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self._t0 + t
 
     def close(self):
         self.cap.release()
