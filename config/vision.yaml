@@ -24,6 +24,13 @@
     reference_hint: true
     reference_max_age: 0.25      # s: an older reference (controller stopped, no gait) is ignored
     calibration_file: ""         # optional params file written by wbrd_calibrate (overrides calibration.*)
+    # Frames in the bag (issue 24): every Nth measured frame as sensor_msgs/CompressedImage on
+    # camera/compressed, the image the joints were measured on (PNG: lossless, so a re-vision
+    # of the bag with the same parameters gives the same angles; needs every frame: 1).
+    frames_every: 0              # 0 = none (the sim graph: its bag holds the twin's image_raw)
+    hw_frames_every: 1           # what the hw and hil graphs pass as frames_every
+    frames_format: png           # png | jpeg
+    frames_jpeg_quality: 90
     # The rig's calibration (wbrd_calibrate's default --out, in config/): the hw graph passes it
     # as calibration_file when it exists; the node logs it and refuses one made for frames of
     # another size or another camera (calibration.image_size, calibration.camera_name).

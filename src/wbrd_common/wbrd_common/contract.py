@@ -169,6 +169,14 @@ TOPICS: Dict[str, Topic] = {
             "twin: distance the robot advanced toward +x since reset, m",
         ),
         Topic(
+            "camera/compressed",
+            "sensor_msgs/msg/CompressedImage",
+            # a recorder that matches late must still get the first frames: 20 kept
+            QoSSpec("reliable", "transient_local", 20, reader_durability="volatile"),
+            "the frames the camera node measured (every frames_every-th; PNG or JPEG), same stamp "
+            "as their joint_states: what a re-vision of the bag reads",
+        ),
+        Topic(
             "camera/advance",
             "std_msgs/msg/Float64",
             SENSOR,
@@ -218,10 +226,16 @@ NODE_IO: Dict[str, Dict[str, Tuple[str, ...]]] = {
         "optional": ("camera/image_raw", "joint_states", "actuation", "board/state"),
     },
     "wbrd_camera": {
-        "pub": ("joint_states", "camera/advance", "camera/overlay", "/diagnostics"),
+        "pub": ("joint_states", "camera/advance", "camera/compressed", "camera/overlay", "/diagnostics"),
         "sub": ("camera/image_raw", "reference"),
-        # camera/advance with a homography (calibration) only
-        "optional": ("camera/advance", "camera/overlay", "camera/image_raw", "reference"),
+        # camera/advance with a homography (calibration) only, camera/compressed with frames_every
+        "optional": (
+            "camera/advance",
+            "camera/compressed",
+            "camera/overlay",
+            "camera/image_raw",
+            "reference",
+        ),
     },
     "wbrd_bridge": {
         "pub": ("board/state", "/diagnostics"),

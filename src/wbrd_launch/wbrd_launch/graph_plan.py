@@ -52,6 +52,7 @@ class GraphOptions:
     port: Optional[str] = None  # hw: the TIVA board's serial port
     video_device: Optional[str] = None  # hw: V4L2 camera
     calibration_file: Optional[str] = None  # hw: the rig's camera calibration (None: none found)
+    frames_every: Optional[int] = None  # hw, hil: camera frames into the bag (config/vision.yaml)
     start: bool = False  # hw: start the gait on the first valid measurement
     bag: Optional[str] = None  # replay: bag folder
     rate: Optional[float] = None  # replay: playback speed factor
@@ -194,6 +195,7 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                         ["source:=v4l2"]
                         + _opt("device", o.video_device)
                         + _opt("calibration_file", o.calibration_file)
+                        + _opt("frames_every", o.frames_every)
                     ),
                     # --measurement joint_states: another process measures (the board
                     # emulator's joint model, a motion-capture system): no camera node
@@ -215,7 +217,7 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                         _controller(o) + _armed_start(o) + [f"exit_when_done:={_flag(o.exit_when_done)}"]
                     ),
                 ),
-                NodeRule("wbrd_camera", lambda o: ["source:=topic"]),
+                NodeRule("wbrd_camera", lambda o: ["source:=topic"] + _opt("frames_every", o.frames_every)),
                 # the twin before the bridge: it creates the pty the bridge opens (which waits for it)
                 NodeRule(
                     "wbrd_sim",
@@ -272,15 +274,19 @@ def default_bag_dir(config: Optional[Path] = None, params_files: Sequence[str] =
 def with_defaults(options: GraphOptions, config: Optional[Path] = None, mode: str = "sim") -> GraphOptions:
     """``options`` with what the graph itself must know filled in from the params files
     (config/ and the extra files): in hw the camera's calibration file (``rig_calibration`` of
-    config/vision.yaml, when it exists in config/), the ``measurement`` (it decides whether the camera node
+    config/vision.yaml, when it exists in config/), in hw and hil the camera's ``frames_every``
+    (``hw_frames_every``: frames in the bag), the ``measurement`` (it decides whether the camera node
     runs: the twin's setting in sim and hil, ``image`` on the robot, where config/sim.yaml
     has no say) and the recorder's ``output_dir``."""
     o = options
-    if mode == "hw" and o.calibration_file is None:
-        # the rig's calibration (config/vision.yaml rig_calibration, in config/) when it exists
-        name = str(cfg.load_node_params("wbrd_camera", o.params_files, cfg_dir=config)["rig_calibration"])
+    if mode in ("hw", "hil"):
+        camera = cfg.load_node_params("wbrd_camera", o.params_files, cfg_dir=config)
+        if o.frames_every is None:  # the camera's frames into the bag (config/vision.yaml)
+            o = replace(o, frames_every=int(camera["hw_frames_every"]))
+        # hw: the rig's calibration (config/vision.yaml rig_calibration, in config/) if it exists
+        name = str(camera["rig_calibration"])
         path = Path(config if config is not None else cfg.config_dir()) / name
-        if name and path.is_file():
+        if mode == "hw" and o.calibration_file is None and name and path.is_file():
             o = replace(o, calibration_file=str(path.resolve()))
     if o.measurement is None and mode == "hw":
         o = replace(o, measurement="image")

@@ -7,6 +7,12 @@ wbrd_angles PATH [--literal] [--no-tracking] [--overlay-dir DIR] [--masks-dir DI
     (/dev/videoN) and prints the angles per frame (deg; "nan" = not trusted), the search kind
     (full frame or tracking), and the rejected blobs with their reasons, for tuning
     config/vision.yaml.
+wbrd_angles --bag BAG [--params FILE ...] [--json]
+    Re-vision of a recorded run: the frames the camera node measured (camera/compressed) run
+    through the pipeline again with config/vision.yaml + the params files, compared frame by
+    frame with the joint_states recorded: per joint RMS / max difference (deg) and the frames
+    whose validity differs; "identical" when the re-vision reproduces the recording exactly.
+    Exit 0, or 1 when the bag holds no frames.
 """
 
 from __future__ import annotations
@@ -38,7 +44,8 @@ def _config(params: List[str]) -> VisionConfig:
 
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="wbrd_angles", description="Joint angles from marker images.")
-    ap.add_argument("path", help="image, folder of images, video file or /dev/videoN")
+    ap.add_argument("path", nargs="?", help="image, folder of images, video file or /dev/videoN")
+    ap.add_argument("--bag", help="re-vision of a recorded run (its camera/compressed frames)")
     ap.add_argument("--literal", action="store_true", help="paper Algorithm 1 as printed")
     ap.add_argument("--no-tracking", action="store_true", help="full-frame detection on every frame")
     ap.add_argument("--params", action="append", default=[], help="extra params file (e.g. calibration)")
@@ -47,6 +54,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--max-frames", type=int, default=0)
     ap.add_argument("--json", action="store_true", help="one JSON object per frame")
     a = ap.parse_args(argv)
+    if (a.path is None) == (a.bag is None):
+        ap.error("give PATH or --bag BAG")
+    if a.bag:
+        return _revision(a)
     try:
         cfg = _config(a.params)
         src = open_path(a.path)
@@ -109,6 +120,32 @@ def main(argv: Optional[List[str]] = None) -> int:
     if not a.json:
         print(f"# {i} frames, {valid} with all 5 joints valid")
     return 0 if i else 1
+
+
+def _revision(a) -> int:
+    from .revision import revise
+
+    try:
+        s = revise(Path(a.bag), _config(a.params)).summary()
+    except (ValueError, OSError) as exc:
+        print(f"wbrd_angles: {exc}", file=sys.stderr)
+        return 2
+    if a.json:
+        print(json.dumps(s))
+    else:
+
+        def col(v):
+            return " ".join("    -" if x is None else f"{x:5.3f}" for x in v)
+
+        print(
+            f"re-vision of {a.bag}: {s['compared']} of {s['frames']} frames compared (params: {a.params or '-'})"
+        )
+        print(f"  rms diff deg   {col(s['rms_diff_deg'])}")
+        print(f"  max diff deg   {col(s['max_diff_deg'])}")
+        print(f"  validity differs {s['validity_differs']}  identical: {s['identical']}")
+        for n in s["notes"]:
+            print(f"  note: {n}")
+    return 0 if s["frames"] else 1
 
 
 if __name__ == "__main__":

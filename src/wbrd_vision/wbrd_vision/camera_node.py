@@ -13,7 +13,9 @@ joint_5 rear -> front, rad, NaN = not trusted) stamped with the frame's capture 
 image header stamp for ``topic``), even when every joint is NaN: the controller is frame-driven
 and the twin waits for one command per frame. With a homography (calibration) also ``camera/advance`` per frame (std_msgs/Float64, m: the
 mid-point of the end markers toward +x since the first frame both were seen; NaN when not;
-the hardware's ``sim/advance``). Optional ``camera/overlay`` (``overlay: true``),
+the hardware's ``sim/advance``). With ``frames_every`` N > 0 every Nth measured frame goes out
+on ``camera/compressed`` (sensor_msgs/CompressedImage, PNG or JPEG, the frame's stamp) for
+the bag (a re-vision: ``wbrd_angles --bag``). Optional ``camera/overlay`` (``overlay: true``),
 ``/diagnostics`` every ``diagnostics_period`` (fps, detection rate, valid joints, latency).
 Subscribes to the controller's ``reference`` (``reference_hint``): the last one, moved on by its
 rate to the frame's stamp, is the prior of a joint rebuilt from a hidden marker (the pipeline's
@@ -65,6 +67,13 @@ class CameraNode(Node):
         self.pub_overlay = wros.create_pub(self, "camera/overlay") if v.overlay else None
         self.advance = AdvanceMeter(self.cfg.calibration)  # distance on the floor (homography)
         self.pub_advance = wros.create_pub(self, "camera/advance") if self.advance.enabled else None
+        self.frames_every = v.frames_every
+        self.frames_ext = ".png" if v.frames_format == "png" else ".jpg"
+        self.frames_opts = (
+            [] if v.frames_format == "png" else [cv2.IMWRITE_JPEG_QUALITY, v.frames_jpeg_quality]
+        )
+        self.pub_frames = wros.create_pub(self, "camera/compressed") if v.frames_every else None
+        self.n_measured = 0  # frames measured (the decimation counter of camera/compressed)
         self.pub_diag = wros.create_pub(self, "/diagnostics")
         self.source_kind = v.source
         self.hint = ReferenceHint(v.reference_max_age)  # the prior of a rebuilt joint
@@ -169,6 +178,7 @@ class CameraNode(Node):
         t0 = time.perf_counter()
         angles = np.full(5, np.nan)
         m = None
+        raw = rgb  # the frame as received (recorded on camera/compressed)
         if rgb is not None and self.cfg.calibration.image_size not in (None, rgb.shape[1::-1]):
             # a topic frame of another size than the calibration's: NaN, never a wrong angle
             self._error(f"frame {rgb.shape[1]}x{rgb.shape[0]} is not the calibration's {self.calib_text}")
@@ -199,6 +209,9 @@ class CameraNode(Node):
             adv = self.advance.update(m.points) if m is not None else float("nan")
             self.pub_advance.publish(Float64(data=float(adv)))
         self._last_answer = ((header.stamp.sec, header.stamp.nanosec), angles)
+        if self.pub_frames is not None and raw is not None and self.n_measured % self.frames_every == 0:
+            self._publish_frame(raw, header)  # after the answer: the controller does not wait for it
+        self.n_measured += 1
         dt = time.perf_counter() - t0
         self.n_frames += 1
         self.total_frames += 1
@@ -214,6 +227,18 @@ class CameraNode(Node):
             from .overlay import draw_overlay
 
             self.pub_overlay.publish(rgb_to_image(draw_overlay(rgb, m), header))
+
+    def _publish_frame(self, rgb: np.ndarray, header) -> None:
+        from sensor_msgs.msg import CompressedImage
+
+        try:
+            ok, buf = cv2.imencode(self.frames_ext, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), self.frames_opts)
+        except cv2.error as exc:
+            self._error(f"frame not encoded: {exc}")
+            return
+        if ok:
+            fmt = f"rgb8; {self.frames_ext[1:].replace('jpg', 'jpeg')} compressed bgr8"
+            self.pub_frames.publish(CompressedImage(header=header, format=fmt, data=buf.tobytes()))
 
     def _error(self, text: str) -> None:
         self._last_error = text

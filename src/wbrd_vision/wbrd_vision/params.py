@@ -208,6 +208,21 @@ class VisionParams:
     calibration_file: str = param(
         "params file written by wbrd_calibrate (overrides calibration.*); empty = none"
     )
+    frames_every: int = param(
+        "publish every Nth measured frame on camera/compressed (0 = none); 1 lets a re-vision "
+        "of the bag reproduce every joint angle",
+        "frames",
+        ge=0,
+        le=1000,
+    )
+    hw_frames_every: int = param(
+        "hw and hil graphs: the frames_every they give the camera node (frames in their bags)",
+        "frames",
+        ge=0,
+        le=1000,
+    )
+    frames_format: str = param("camera/compressed encoding (png: lossless)", choices=("png", "jpeg"))
+    frames_jpeg_quality: int = param("jpeg quality of camera/compressed", "", ge=1, le=100)
     rig_calibration: str = param(
         "hw graph: this file in config/ is passed as calibration_file when it exists "
         "(wbrd_calibrate's default output)"
