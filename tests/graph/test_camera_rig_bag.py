@@ -82,3 +82,46 @@ def test_revision_reproduces_the_recorded_angles_and_reports_other_parameters(hi
     assert diff["max_diff_deg"][2] == pytest.approx(1.0, abs=1e-9)
     assert diff["rms_diff_deg"][2] == pytest.approx(1.0, abs=1e-9)
     assert np.allclose([diff["max_diff_deg"][j] for j in (0, 1, 3, 4)], 0.0)
+
+
+def test_report_scores_the_hil_run_on_camera_and_true_error(hil_bag):
+    """One scoring (issue 24 item 5): a run with ground truth gets both errors; the camera's is
+    the larger (it adds the vision's own error to the tracking error). Measured on the 1-cycle
+    hil walk (pytest -s this file): camera 1.003 deg RMS, true 0.837 deg, 12.2 cm/cycle;
+    bound: camera <= 1.5 x 1.003 deg."""
+    from wbrd_bag import report
+
+    s = report.summarise(report.load_run(bag := hil_bag[0]))
+    print(
+        f"hil run {bag.name}: camera RMS {np.degrees(s['camera_rms_error_rad']):.3f} deg, "
+        f"true RMS {np.degrees(s['true_rms_error_rad']):.3f} deg, {s['cm_per_cycle']} cm/cycle"
+    )
+    assert s["true_rms_error_rad"] == s["rms_error_rad"] and s["measured_from"] == "sim/joint_states"
+    assert 0.0 < s["true_rms_error_rad"] < s["camera_rms_error_rad"] <= 1.5 * np.radians(1.003)
+    assert s["advance_from"] == "sim/advance" and s["camera_cm_per_cycle"] is None  # no homography in hil
+    assert report.compared_on([s]).startswith("true error")
+
+
+def test_report_of_a_hardware_run_uses_the_camera():
+    """A hardware run (no ground truth): scored on the camera's error, cm/cycle from
+    camera/advance; compared with a twin run, the comparison is on the camera's error."""
+    from wbrd_bag import report
+
+    ts = np.arange(40) * 0.05
+    ref = [(t, np.full(5, 0.1)) for t in ts]
+    meas = [(t, np.full(5, 0.1 + 0.01)) for t in ts]
+    hw = {
+        "series": {"reference": ref, "joint_states": meas, "sim/joint_states": [], "actuation": []},
+        "modes": [(0.0, "b"), (1.0, "a"), (1.9, "idle")],
+        "advance": [],
+        "camera_advance": [(1.9, 0.105)],
+    }
+    s = report.summarise(hw)
+    assert s["camera_rms_error_rad"] == pytest.approx(np.sqrt(5) * 0.01)
+    assert s["true_rms_error_rad"] is None and s["measured_from"] == "joint_states"
+    assert s["advance_from"] == "camera/advance" and s["cm_per_cycle"] == pytest.approx(10.5)
+    twin = dict(hw, series=dict(hw["series"], **{"sim/joint_states": ref}), advance=[(1.9, 0.1)])
+    t = report.summarise(twin)
+    assert t["true_rms_error_rad"] == 0.0 and t["true_cm_per_cycle"] == pytest.approx(10.0)
+    assert t["camera_cm_per_cycle"] == pytest.approx(10.5)
+    assert report.compared_on([s, t]).startswith("camera error")

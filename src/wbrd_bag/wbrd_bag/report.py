@@ -14,6 +14,16 @@ Per run, from the contract topics in body numbering:
 * advance = last ``sim/advance``, cycles = completed b->a phase pairs, cm/cycle;
   phases = entries into modes a and b; failures = entries into safe_stop.
 
+One scoring for twin and hardware runs (issue 24): every run is scored on the camera's error
+(``joint_states`` - ``reference``: what the controller saw; ``camera_rms_error_rad``) and,
+where the twin's ground truth exists, on the true error too (``true_rms_error_rad``).
+``rms_error_rad`` / ``measured_from`` are the truth where it exists, else the camera's. The
+distance: ``sim/advance`` (truth) and the camera's ``camera/advance`` (with a homography), each
+with its cm/cycle (``true_cm_per_cycle``, ``camera_cm_per_cycle``); ``advance_m`` /
+``cm_per_cycle`` / ``advance_from`` are the truth where it exists, else the camera's, so a
+hardware run has a cm/cycle. A comparison of several bags says what it compares
+(``compared_on``): the true error when every run has it, else the camera's for all.
+
 Figures (PNG, one per figure, all runs together; the labels come from the bag's
 ``custom_data``: controller, scenario, re-drive):
 
@@ -50,8 +60,8 @@ def load_run(bag: Path, ns: str = "/wbrd") -> Dict[str, object]:
     from mcap_ros2.reader import read_ros2_messages
 
     series: Dict[str, List] = {"reference": [], "joint_states": [], "sim/joint_states": [], "actuation": []}
-    modes, advance = [], []
-    wanted = [f"{ns}/{t}" for t in (*series, "mode", "sim/advance")]
+    modes, advance, cam_advance = [], [], []
+    wanted = [f"{ns}/{t}" for t in (*series, "mode", "sim/advance", "camera/advance")]
     for path in mcap_files(bag):
         for m in read_ros2_messages(str(path), topics=wanted):
             name = m.channel.topic[len(ns) + 1 :]
@@ -64,21 +74,25 @@ def load_run(bag: Path, ns: str = "/wbrd") -> Dict[str, object]:
                 modes.append((m.log_time_ns * 1e-9, msg.data))
             elif name == "sim/advance":
                 advance.append((m.log_time_ns * 1e-9, msg.data))
+            elif name == "camera/advance" and np.isfinite(msg.data):
+                cam_advance.append((m.log_time_ns * 1e-9, msg.data))
     for v in series.values():
         v.sort(key=lambda x: x[0])
     modes.sort()
     advance.sort()
-    return {"series": series, "modes": modes, "advance": advance}
+    cam_advance.sort()
+    return {"series": series, "modes": modes, "advance": advance, "camera_advance": cam_advance}
 
 
 def _meas_key(s) -> str:
     return "sim/joint_states" if s["sim/joint_states"] else "joint_states"
 
 
-def tracking(run: Dict[str, object]):
-    """(stamps, errors N x 5) where a measurement and a reference share a stamp."""
+def tracking(run: Dict[str, object], key: str = ""):
+    """(stamps, errors N x 5) where a measurement (``key``: sim/joint_states or joint_states;
+    default: the truth if recorded) and a reference share a stamp."""
     s = run["series"]
-    meas = {round(t, 6): q for t, q in s[_meas_key(s)] if q.size == 5}
+    meas = {round(t, 6): q for t, q in s[key or _meas_key(s)] if q.size == 5}
     ts, errs = [], []
     for t, ref in s["reference"]:
         q = meas.get(round(t, 6))
@@ -99,9 +113,24 @@ def energy(run: Dict[str, object]):
     return t, np.cumsum(u**2 * dt[:, None], axis=0)
 
 
+def _scores(e) -> tuple:
+    """(RMS over ticks of ||e||, max |e|), None for no ticks."""
+    if not len(e):
+        return None, None
+    return float(np.sqrt(np.mean(np.sum(e**2, axis=1)))), float(np.max(np.abs(e)))
+
+
+def _per_cycle(adv, cycles):
+    return (100.0 * adv / cycles) if adv is not None and cycles else None
+
+
 def summarise(run: Dict[str, object]) -> Dict[str, object]:
     s = run["series"]
     _, e = tracking(run)
+    cam_rms, cam_max = _scores(tracking(run, "joint_states")[1])
+    true_rms, true_max = (
+        _scores(tracking(run, "sim/joint_states")[1]) if s["sim/joint_states"] else (None, None)
+    )
     _, E = energy(run)
     duty = np.array([u for _, u in s["actuation"] if u.size == 5]) if s["actuation"] else np.zeros((0, 5))
     modes = [m for _, m in run["modes"]]  # type: ignore[attr-defined]  # (run: a JSON-like record)
@@ -109,7 +138,10 @@ def summarise(run: Dict[str, object]) -> Dict[str, object]:
     phases = sum(1 for m in entries if m in ("a", "b"))
     # one cycle = a mode-b phase then a mode-a phase (the gait starts flat, with mode b)
     cycles = sum(1 for i in range(1, len(entries)) if entries[i] == "a" and "b" in entries[:i])
-    adv = float(run["advance"][-1][1]) if run["advance"] else None
+    true_adv = float(run["advance"][-1][1]) if run["advance"] else None
+    cam = run.get("camera_advance") or []
+    cam_adv = float(cam[-1][1]) if cam else None
+    adv = true_adv if true_adv is not None else cam_adv
     return {
         "ticks": len(s["actuation"]),
         "measured_from": _meas_key(s),
@@ -118,9 +150,20 @@ def summarise(run: Dict[str, object]) -> Dict[str, object]:
         "energy_duty2": float(np.sum(duty**2)) if len(duty) else 0.0,
         "energy_u2_s": float(E[-1].sum()) if len(E) else 0.0,
         "energy_u2_s_per_joint": [float(x) for x in E[-1]] if len(E) else [0.0] * 5,
+        "camera_rms_error_rad": cam_rms,
+        "camera_max_error_rad": cam_max,
+        "true_rms_error_rad": true_rms,
+        "true_max_error_rad": true_max,
         "advance_m": adv,
+        "advance_from": "sim/advance"
+        if true_adv is not None
+        else ("camera/advance" if cam_adv is not None else None),
+        "camera_advance_m": cam_adv,
+        "true_advance_m": true_adv,
         "cycles": cycles,
-        "cm_per_cycle": (100.0 * adv / cycles) if adv is not None and cycles else None,
+        "cm_per_cycle": _per_cycle(adv, cycles),
+        "camera_cm_per_cycle": _per_cycle(cam_adv, cycles),
+        "true_cm_per_cycle": _per_cycle(true_adv, cycles),
         "phases": phases,
         "failures": sum(1 for m in entries if m == "safe_stop"),
         "modes": modes,
@@ -208,11 +251,13 @@ def fig_energy(runs, labels, path: Path) -> None:
 
 
 TABLE = (
-    ("RMS ||e|| [deg]", "rms_error_rad", lambda v: f"{np.rad2deg(v):.2f}"),
+    ("RMS ||e|| camera [deg]", "camera_rms_error_rad", lambda v: f"{np.rad2deg(v):.2f}"),
+    ("RMS ||e|| true [deg]", "true_rms_error_rad", lambda v: f"{np.rad2deg(v):.2f}"),
     ("max |e| [deg]", "max_error_rad", lambda v: f"{np.rad2deg(v):.2f}"),
     ("energy [duty^2 s]", "energy_u2_s", lambda v: f"{v:.0f}"),
     ("advance [m]", "advance_m", lambda v: f"{v:.3f}"),
-    ("cm/cycle", "cm_per_cycle", lambda v: f"{v:.1f}"),
+    ("cm/cycle true", "true_cm_per_cycle", lambda v: f"{v:.1f}"),
+    ("cm/cycle camera", "camera_cm_per_cycle", lambda v: f"{v:.1f}"),
     ("phases", "phases", str),
     ("failures", "failures", str),
 )
@@ -295,8 +340,17 @@ def write_html(path: Path, figures: Sequence[Path], summaries, labels) -> None:
         f"<!doctype html><html><head><meta charset='utf-8'><title>WBRD run comparison</title>"
         f"<style>body{{font-family:sans-serif}} td,th{{border:1px solid #999;padding:3px 8px}}"
         f" table{{border-collapse:collapse}} img{{max-width:100%}}</style></head><body>"
-        f"<h1>WBRD run comparison</h1><table><tr>{head}</tr>{rows}</table>{imgs}</body></html>"
+        f"<h1>WBRD run comparison</h1><p>Compared on the {html.escape(compared_on(summaries))}.</p>"
+        f"<table><tr>{head}</tr>{rows}</table>{imgs}</body></html>"
     )
+
+
+def compared_on(summaries) -> str:
+    """What a comparison of these runs compares: the true error when every run has ground
+    truth, else the camera's (what each controller saw) for all."""
+    if summaries and all(s.get("true_rms_error_rad") is not None for s in summaries):
+        return "true error (sim/joint_states - reference); camera error alongside"
+    return "camera error (joint_states - reference: what the controller saw)"
 
 
 def report(bags: Sequence[Path], out: Path) -> Dict[str, object]:
@@ -311,7 +365,8 @@ def report(bags: Sequence[Path], out: Path) -> Dict[str, object]:
     fig_energy(runs, labels, figs[2])
     fig_table(summaries, labels, figs[3])
     write_html(out / "report.html", figs, summaries, labels)
-    result = {
+    result: Dict[str, object] = {
+        "compared_on": compared_on(summaries),
         "runs": [
             dict(s, bag=str(b), label=lab, custom_data=custom_data(b))
             for s, b, lab in zip(summaries, bags, labels)
