@@ -55,7 +55,9 @@
       orange: [3, 34]
       green: [38, 88]
       magenta: [135, 172]
-      blue: [98, 130]
+      # blue from 92 (was 98): a flared blue under gain 1.6 washes towards cyan (hue 96-100
+      # measured), green ends at 88: gain 1.6 + flare 120 went from 91 % to 99 % all-valid
+      blue: [92, 130]
 
     # ------------------------------------------------------------------ blobs
     blobs:

@@ -40,6 +40,8 @@ WORST_DEG = {
     "exposure_x1.6": 0.32,
     "flare": 0.31,
     "flare_near_marker": 1.35,
+    "gain1.6_flare": 0.37,  # issue 24: 100 % fully valid (91 % over 100 frames with blue from 98)
+    "warm_wb_no_calibration": 0.31,  # issue 24: 100 % (auto white balance, no calibration)
     "green_floor": 0.29,
     "green_wb": 0.33,
     "jpeg_q40": 0.44,
@@ -77,6 +79,10 @@ CONDITIONS = {
     "blue_floor": lambda r: Effects(floor=(0.8, 0.9, 1.1)),
     "wood_floor": lambda r: Effects(floor=(1.0, 0.8, 0.6)),
     "flare": lambda r: Effects(flare=120.0),
+    # issue 24: the held-out conditions that failed (gain 1.6 with flare 79 %, a warm white
+    # balance without calibration 81 %), here with this repo's renderer
+    "gain1.6_flare": lambda r: Effects(gain=1.6, flare=120.0),
+    "warm_wb_no_calibration": lambda r: Effects(wb=(1.2, 1.0, 0.8)),
     "flare_near_marker": lambda r: Effects(flare_near=200.0),
     "blur": lambda r: Effects(blur=2.0),
     "jpeg_q40": lambda r: Effects(jpeg=40),
