@@ -4,9 +4,10 @@
 /**/wbrd_camera:
   ros__parameters:
     # ------------------------------------------------------------------ node
-    source: topic                # topic (twin image, camera/image_raw) | v4l2 | video | folder
+    source: topic                # topic (twin image, camera/image_raw) | v4l2 | video | folder | bag
     device: "/dev/video0"        # v4l2: device path or index ("0")
-    path: ""                     # video: file; folder: directory of images (sorted by name)
+    path: ""                     # video: file; folder: directory of images (sorted by name); bag: bag folder
+    bag_topic: /wbrd/camera/compressed  # bag: the image topic played at its own stamps (or /wbrd/camera/image_raw)
     fps: 20.0                    # v4l2/video/folder: frame rate asked / played at (paper: 0.05 s)
     loop: false                  # video/folder: start again at the end
     frame_width: 640             # v4l2: requested size

@@ -125,3 +125,63 @@ def test_report_of_a_hardware_run_uses_the_camera():
     assert t["true_rms_error_rad"] == 0.0 and t["true_cm_per_cycle"] == pytest.approx(10.0)
     assert t["camera_cm_per_cycle"] == pytest.approx(10.5)
     assert report.compared_on([s, t]).startswith("camera error")
+
+
+def test_camera_node_plays_the_bag_at_its_own_stamps(hil_bag, tmp_path):
+    """source:=bag (issue 24 item 2): the hil graph's camera command line on the bag's
+    camera/compressed gives the recorded joint angles again, frame for frame (measured: 207 of
+    207 identical), its stamps spaced as recorded (+-2 ms)."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from graph_util import NodeProcess, RosHarness, next_domain, wait_for
+    from wbrd_common import contract
+    from wbrd_common import ros as wros
+
+    bag, _ = hil_bag
+    rec = {}
+    for m in read_messages(bag):
+        if m.topic == "/wbrd/joint_states":
+            js = deserialize_message(m.data, JointState)
+            rec.setdefault((js.header.stamp.sec, js.header.stamp.nanosec), np.array(js.position))
+    frames = []
+    for m in read_messages(bag):
+        if m.topic == "/wbrd/camera/compressed":
+            from sensor_msgs.msg import CompressedImage
+
+            c = deserialize_message(m.data, CompressedImage)
+            frames.append((c.header.stamp.sec, c.header.stamp.nanosec))
+    want = [rec[k] for k in sorted(set(frames))]
+    (cam,) = [n for n in graph_plan.plan("hil") if n.name == "wbrd_camera"]
+    argv = list(cam.argv)
+    domain = next_domain()
+    node = NodeProcess(
+        "wbrd_vision",
+        "wbrd_camera",
+        argv[argv.index("--ros-args") :]
+        + ["-p", "source:=bag", "-p", f"path:={bag}", "-p", "reference_hint:=false", "-p", "frames_every:=0"],
+        domain,
+        tmp_path,
+    )
+    ros = RosHarness(domain)
+    got = []
+    try:
+        late = wros.qos_profile(contract.QoSSpec("reliable", "transient_local", 200))
+        ros.node.create_subscription(JointState, f"{contract.NAMESPACE}/joint_states", got.append, late)
+        wait_for(lambda: len(got) >= len(want) or node.proc.poll() is not None, 120, ros.spin, "joint_states")
+        log = node.log()
+    finally:
+        ros.close()
+        node.stop()
+    assert len(got) == len(want), log
+    again = np.array([m.position for m in got])
+    stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got])
+    print(f"bag source: {len(got)} frames, max |diff| {np.nanmax(np.abs(again - np.array(want))):.3g} rad")
+    assert np.array_equal(again, np.array(want), equal_nan=True)
+    keys = sorted(set(frames))
+    spacing = np.diff([sec + 1e-9 * ns for sec, ns in keys])
+    print(
+        f"recorded spacing {spacing.min() * 1e3:.1f}-{spacing.max() * 1e3:.1f} ms, played max error "
+        f"{np.abs(np.diff(stamps) - spacing).max() * 1e3:.3f} ms"
+    )
+    assert np.allclose(np.diff(stamps), spacing, atol=2e-3)

@@ -6,7 +6,9 @@ Thin node around wbrd_vision.pipeline (pure). Sources (parameter ``source``):
   rgb8 frames; bgr8/rgba8/bgra8 accepted too);
 * ``v4l2``: a camera (``device``), fixed exposure and white balance, frame queue of 1;
 * ``video``: a file (``path``), played at its own rate and stamps (the file's frame times;
-  ``fps`` when the file has none); ``folder``: images in ``path`` (sorted), at ``fps``.
+  ``fps`` when the file has none); ``folder``: images in ``path`` (sorted), at ``fps``;
+* ``bag``: a recorded bag's image topic (``path``, ``bag_topic``: camera/compressed or
+  camera/image_raw), played at its own stamps like a video.
 
 Publishes, per input frame, exactly one ``joint_states`` (sensor_msgs/JointState, joint_1..
 joint_5 rear -> front, rad, NaN = not trusted) stamped with the frame's capture time (the
@@ -91,6 +93,7 @@ class CameraNode(Node):
                     path=v.path,
                     device=v.device,
                     loop=v.loop,
+                    bag_topic=v.bag_topic,
                     **(
                         {
                             "width": v.frame_width,
@@ -118,7 +121,9 @@ class CameraNode(Node):
                 log = self.get_logger().warning if refused else self.get_logger().info
                 log(f"wbrd_camera: V4L2 {v.device} ({self.src.name or '?'}) controls: {accepted}")
             # a video plays at its own rate (its stamps keep the file's spacing in any case)
-            rate = float(getattr(self.src, "fps", 0.0) or 0.0) if self.source_kind == "video" else 0.0
+            rate = (
+                float(getattr(self.src, "fps", 0.0) or 0.0) if self.source_kind in ("video", "bag") else 0.0
+            )
             self.create_timer(1.0 / (rate if 0.0 < rate <= 1000.0 else v.fps), self._on_timer)
         self._stats_reset()
         self._last_answer: Optional[tuple] = None  # (stamp, angles) of the last frame processed
@@ -167,7 +172,7 @@ class CameraNode(Node):
 
         now = self.get_clock().now()
         age = time.time() - t_cap
-        if self.source_kind != "video":
+        if self.source_kind not in ("video", "bag"):
             age = max(age, 0.0)  # a live frame is never from the future
         # a video's frame keeps its time in the file (its stamps keep the recording's spacing,
         # a few ms ahead of the clock when the timer fires early)

@@ -23,7 +23,7 @@ from wbrd_common.robot_params import RobotParams
 from wbrd_common.typed_config import build, key_tree, param, section, to_dict
 
 NODE_NAME = "wbrd_camera"
-SOURCES = ("topic", "v4l2", "video", "folder")
+SOURCES = ("topic", "v4l2", "video", "folder", "bag")
 _RULE = re.compile(r"^\s*P([123])\s*([<>]=?)\s*(\d+(?:\.\d+)?)\s*$")
 
 
@@ -183,9 +183,15 @@ class CalibrationParams:
 class VisionParams:
     """config/vision.yaml ``/**/wbrd_camera``."""
 
-    source: str = param("topic (twin image), v4l2, video (file) or folder (images)", choices=SOURCES)
+    source: str = param(
+        "topic (twin image), v4l2, video (file), folder (images) or bag (a recorded image topic)",
+        choices=SOURCES,
+    )
     device: str = param("v4l2: device path or index")
-    path: str = param("video: file; folder: directory of images (sorted by name)")
+    path: str = param("video: file; folder: directory of images (sorted by name); bag: bag folder")
+    bag_topic: str = param(
+        "bag: the image topic played (sensor_msgs/CompressedImage or Image), at its own stamps"
+    )
     fps: float = param("v4l2/video/folder: frame rate asked / played at", "Hz", gt=0.0, le=1000.0)
     loop: bool = param("video/folder: start again at the end")
     frame_width: int = param("v4l2: requested width", "px", ge=16, le=8192)

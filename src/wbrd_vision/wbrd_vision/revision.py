@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, Iterator, List, Tuple
 
-import cv2
 import numpy as np
 
 from .hint import ReferenceHint
 from .params import VisionConfig
 from .pipeline import MarkerPipeline
+from .sources import SourceError, decode_compressed
 
 
 def _stamp(msg) -> float:
@@ -32,11 +32,11 @@ def _key(msg) -> Tuple[int, int]:
 
 
 def decode_frame(fmt: str, data) -> np.ndarray:
-    """A sensor_msgs/CompressedImage's data -> HxWx3 uint8 RGB (PNG or JPEG, BGR inside)."""
-    bgr = cv2.imdecode(np.frombuffer(bytes(data), np.uint8), cv2.IMREAD_COLOR)
-    if bgr is None:
-        raise ValueError(f"frame not decodable (format {fmt!r})")
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    """A sensor_msgs/CompressedImage's data -> HxWx3 uint8 RGB (ValueError if undecodable)."""
+    try:
+        return decode_compressed(fmt, data)
+    except SourceError as exc:
+        raise ValueError(str(exc)) from exc
 
 
 def _events(bag: Path, ns: str) -> Iterator[Tuple[int, str, Any]]:

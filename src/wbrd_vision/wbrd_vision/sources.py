@@ -1,4 +1,5 @@
-"""Frame sources without ROS: V4L2 camera, video file, image folder (RGB uint8 frames).
+"""Frame sources without ROS: V4L2 camera, video file, image folder, a bag's image topic (RGB
+uint8 frames).
 
 ``read()`` returns (rgb, capture_time_s) or None at the end / on a dropped frame. The capture
 time is ``time.time()`` right after the grab (the caller maps it onto its clock); V4L2 is
@@ -101,6 +102,81 @@ class VideoSource:
         self.cap.release()
 
 
+def decode_compressed(fmt: str, data) -> np.ndarray:
+    """A sensor_msgs/CompressedImage's data -> HxWx3 uint8 RGB (PNG or JPEG, BGR inside)."""
+    bgr = cv2.imdecode(np.frombuffer(bytes(data), np.uint8), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise SourceError(f"frame not decodable (format {fmt!r})")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def decode_raw(msg) -> np.ndarray:
+    """A decoded sensor_msgs/Image (rgb8 | bgr8) -> HxWx3 uint8 RGB."""
+    if msg.encoding not in ("rgb8", "bgr8"):
+        raise SourceError(f"image encoding {msg.encoding!r} (rgb8 | bgr8)")
+    a = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.step)[:, : 3 * msg.width]
+    a = a.reshape(msg.height, msg.width, 3)
+    return np.ascontiguousarray(a[..., ::-1] if msg.encoding == "bgr8" else a)
+
+
+class BagSource:
+    """A recorded bag's image topic (sensor_msgs/CompressedImage, e.g. ``/wbrd/camera/compressed``,
+    or sensor_msgs/Image, e.g. ``/wbrd/camera/image_raw``), played at its own stamps like a
+    video: a frame's capture time is the first frame's wall time plus its header stamp's offset
+    from the first one; a frame recorded twice (same stamp) is played once. The messages are
+    read at start (decoded one by one as played); ``fps`` from the median stamp spacing."""
+
+    def __init__(self, path: str, topic: str = "/wbrd/camera/compressed", loop: bool = False):
+        from mcap_ros2.reader import read_ros2_messages
+
+        from wbrd_bag.bag_reader import mcap_files
+
+        if not Path(path).exists():
+            raise SourceError(f"bag not found: {path!r}")
+        frames, seen = [], set()
+        try:
+            for f in mcap_files(Path(path)):
+                for m in read_ros2_messages(str(f), topics=[topic]):
+                    msg = m.ros_msg
+                    st = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                    if st not in seen:
+                        seen.add(st)
+                        frames.append((st, msg))
+        except Exception as exc:  # noqa: BLE001 - any unreadable bag: a clear SourceError
+            raise SourceError(f"cannot read bag {path!r}: {exc}") from exc
+        if not frames:
+            raise SourceError(f"no {topic} messages in bag {path!r}")
+        frames.sort(key=lambda x: x[0])
+        self.frames, self.loop, self.i = frames, loop, 0
+        gaps = np.diff([t for t, _ in frames])
+        self.fps = float(1.0 / np.median(gaps)) if len(gaps) and np.median(gaps) > 0 else 0.0
+        self._t0: Optional[float] = None
+        self._lap = 0.0
+
+    def _decode(self, msg) -> np.ndarray:
+        return decode_compressed(msg.format, msg.data) if hasattr(msg, "format") else decode_raw(msg)
+
+    def frame_size(self) -> Tuple[int, int]:
+        h, w = self._decode(self.frames[0][1]).shape[:2]
+        return w, h
+
+    def read(self) -> Optional[Tuple[np.ndarray, float]]:
+        if self.i >= len(self.frames):
+            if not self.loop:
+                return None
+            self._lap += self.frames[-1][0] - self.frames[0][0] + (1.0 / self.fps if self.fps else 0.0)
+            self.i = 0
+        t, msg = self.frames[self.i]
+        self.i += 1
+        rel = self._lap + t - self.frames[0][0]
+        if self._t0 is None:
+            self._t0 = time.time() - rel
+        return self._decode(msg), self._t0 + rel
+
+    def close(self):
+        pass
+
+
 def v4l2_name(device: str) -> str:
     """The V4L2 card name of ``device`` (/sys/class/video4linux/videoN/name), '' if unknown."""
     dev = Path(f"/dev/video{device}" if str(device).isdigit() else str(device))
@@ -200,14 +276,23 @@ class V4L2Source:
         self.cap.release()
 
 
-def open_source(kind: str, path: str = "", device: str = "/dev/video0", loop: bool = False, **v4l2):
+def open_source(
+    kind: str,
+    path: str = "",
+    device: str = "/dev/video0",
+    loop: bool = False,
+    bag_topic: str = "/wbrd/camera/compressed",
+    **v4l2,
+):
     if kind == "folder":
         return FolderSource(path, loop)
+    if kind == "bag":
+        return BagSource(path, bag_topic, loop)
     if kind == "video":
         return VideoSource(path, loop)
     if kind == "v4l2":
         return V4L2Source(device, **v4l2)
-    raise SourceError(f"unknown source {kind!r} (v4l2 | video | folder | topic)")
+    raise SourceError(f"unknown source {kind!r} (v4l2 | video | folder | bag | topic)")
 
 
 def open_path(path: str, loop: bool = False):
