@@ -200,7 +200,7 @@ DRY_RUN = {
         _NODE % ("wbrd_bag/wbrd_recorder", "recorder.yaml") + " -p output_dir:={tmp}/bags",
         _NODE % ("wbrd_control/wbrd_controller", "control.yaml")
         + " -p require_arm:=true -p auto_start:=true",
-        _NODE % ("wbrd_vision/wbrd_camera", "vision.yaml") + " -p source:=v4l2",
+        _NODE % ("wbrd_vision/wbrd_camera", "vision.yaml") + " -p source:=v4l2 -p frames_every:=1",
         _NODE % ("wbrd_bridge/wbrd_bridge", "bridge.yaml") + " -p port:={tmp}/tty",
     ],
     "replay": [

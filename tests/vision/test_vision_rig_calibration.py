@@ -244,3 +244,25 @@ def test_advance_meter_needs_a_homography_and_both_tips():
     assert np.isnan(meter.update(np.where(np.arange(7)[:, None] == 0, np.nan, pts)))  # rear tip unseen
     assert meter.update(pts) == 0.0  # the first frame with both tips: the start
     assert meter.update(pts + [12.0, 3.0]) == pytest.approx(0.12)
+
+
+def test_lighting_out_of_range_is_reported(cfg):
+    """Issue 24 item 6 (part): a frame whose floor needs more white balance than
+    hsv.wb_max_gain, or is clipped, is flagged (Segmenter.lighting, in the Measurement's reason
+    when joints are NaN, and the node's diagnostics), not silently half-valid; normal frames
+    are not flagged."""
+    import synth
+
+    rng = np.random.default_rng(5)
+    th, pts = synth.random_pose(rng, 640, 480, 700.0, 1)
+    ok = synth.render(pts, th, 1, 640, 480, 700.0, rng, synth.Effects())
+    pipe = MarkerPipeline(cfg, tracking=False)
+    pipe.process(ok.image)
+    assert pipe.seg.lighting == ""
+    far = synth.render(pts, th, 1, 640, 480, 700.0, rng, synth.Effects(gain=0.6, wb=(2.0, 1.0, 0.4)))
+    m = pipe.process(far.image)
+    assert "white balance beyond x1.6" in pipe.seg.lighting
+    assert np.all(np.isfinite(m.angles)) or "lighting out of range" in m.reason
+    dark = synth.render(pts, th, 1, 640, 480, 700.0, rng, synth.Effects(gain=0.04))
+    m = pipe.process(dark.image)
+    assert "too dark or saturated" in pipe.seg.lighting and "lighting out of range" in m.reason

@@ -199,6 +199,9 @@ class CameraNode(Node):
                     angles = m.angles
                     self._reason = m.reason
                     self.n_rebuilt += int(np.count_nonzero(m.rebuilt))
+                    if self.pipe.seg.lighting:
+                        self.n_lighting += 1
+                        self._lighting = self.pipe.seg.lighting
                     if m.reason.startswith(("bad image", "internal error")):
                         self._error(m.reason)
             except Exception as exc:  # noqa: BLE001 - the node survives any frame (issue 13)
@@ -257,6 +260,8 @@ class CameraNode(Node):
         self.proc_ms: List[float] = []
         self.age_ms: List[float] = []
         self.n_rebuilt = 0
+        self.n_lighting = 0  # frames whose lighting left what the white balance corrects
+        self._lighting = ""
         self._t_stats = time.monotonic()
 
     def _publish_diagnostics(self) -> None:
@@ -279,9 +284,13 @@ class CameraNode(Node):
             "reconstructed_markers": self.n_rebuilt,  # rebuilt hidden markers this period
             "reference_hint": self.hint.known,  # a controller reference has arrived
             "white_balance": " ".join(f"{g:.3f}" for g in self.pipe.seg.gains),
+            "lighting_out_of_range": self.n_lighting,  # frames this period
+            "lighting": self._lighting,
         }
         if n == 0:
             level, msg = DiagnosticStatus.WARN, "no frames"
+        elif self.n_lighting and rate < 1.0:
+            level, msg = DiagnosticStatus.WARN, f"lighting out of the calibrated range: {self._lighting}"
         elif rate >= 0.9:
             level, msg = DiagnosticStatus.OK, "tracking"
         elif rate > 0.0:

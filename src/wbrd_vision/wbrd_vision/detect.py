@@ -99,6 +99,8 @@ class Segmenter:
         self.gains = self.cal_gains.copy()
         self._wb_lut: Optional[np.ndarray] = None
         self._set_lut()
+        # why this frame's lighting is outside what the white balance corrects ("" = inside)
+        self.lighting = ""
         self._small: Optional[Tuple[np.ndarray, np.ndarray]] = None  # (frame, detection image)
         self._bounds: dict = {}  # strip inRange bounds by (window side, pitch, colours)
 
@@ -113,6 +115,7 @@ class Segmenter:
     def update_white_balance(self, rgb: np.ndarray) -> np.ndarray:
         """Gains for this frame: calibrated x grey-world (see the module docstring). Returns them."""
         g = self.cal_gains.copy()
+        self.lighting = ""
         if self.cfg.hsv_auto_wb:
             h, w = rgb.shape[:2]
             step = max(1, int(np.sqrt(h * w / 2500.0)))  # ~2500 samples
@@ -123,6 +126,13 @@ class Segmenter:
                 mx = float(self.cfg.hsv_wb_max_gain)
                 if np.any(np.abs(auto - 1.0) > self.cfg.hsv_wb_deadband):
                     g = g * np.clip(auto, 1.0 / mx, mx)
+                if np.any(auto > mx) or np.any(auto < 1.0 / mx):
+                    self.lighting = (
+                        f"white balance beyond x{mx:g} (floor R,G,B {np.round(med).astype(int).tolist()})"
+                    )
+            else:
+                # the floor too dark or clipped: the gains cannot be estimated
+                self.lighting = f"floor too dark or saturated (R,G,B {np.round(med).astype(int).tolist()})"
         if np.any(np.abs(g - self.gains) > 2e-3 + 1e-5 * np.abs(self.gains)):  # np.allclose, faster
             self.gains = g
             self._set_lut()

@@ -167,10 +167,13 @@ class MarkerPipeline:
             self._lose()
             return self._nan(f"bad image: {exc}")
         try:
-            return self._process(rgb)
+            m = self._process(rgb)
         except Exception as exc:  # noqa: BLE001 - a frame must never take the caller down
             self.reset()
             return self._nan(f"internal error: {type(exc).__name__}: {exc}")
+        if m.reason and self.seg.lighting:  # said, not silently half-valid
+            m.reason += f"; lighting out of range: {self.seg.lighting}"
+        return m
 
     def _nan(self, reason: str) -> Measurement:
         return Measurement(
