@@ -8,8 +8,8 @@ rendered joint angles and its ``camera/advance`` with the markers' true advance.
 
 Measured (pytest -s tests/graph/test_camera_rig.py, 2 cycles, 61 frames): homography residual
 0.16 mm; angles 0.132 deg RMS (max 0.61) against the 0.5 deg bound; advance 24.18 cm vs
-24.14 cm true (0.13 %, bound 5 %); frame stamps 49.95-50.06 ms apart (the file's 50 ms, bound
-+-2 ms)."""
+24.14 cm true (0.13 %, bound 5 %); frame stamps 50.00 ms apart (the file's 50 ms: one clock
+offset per run; bound +-0.1 ms)."""
 
 import shutil
 import subprocess
@@ -141,4 +141,4 @@ def test_hw_camera_node_on_a_twin_recording(tmp_path):
     assert rms <= 0.5
     assert rel <= 0.05
     # played at its own stamps: the file's 50 ms spacing
-    assert np.allclose(np.diff(stamps), 1.0 / FPS, atol=2e-3)
+    assert np.allclose(np.diff(stamps), 1.0 / FPS, atol=1e-4)

@@ -76,7 +76,9 @@ def test_revision_reproduces_the_recorded_angles_and_reports_other_parameters(hi
             }
         )
     )
-    diff = _angles(bag, "--params", str(other))
+    plot = tmp_path / "diff.png"
+    diff = _angles(bag, "--params", str(other), "--plot", str(plot))
+    assert plot.stat().st_size > 5000
     print(f"re-vision, joint 3 offset 1 deg: {diff}")
     assert not diff["identical"]
     assert diff["max_diff_deg"][2] == pytest.approx(1.0, abs=1e-9)
@@ -130,7 +132,8 @@ def test_report_of_a_hardware_run_uses_the_camera():
 def test_camera_node_plays_the_bag_at_its_own_stamps(hil_bag, tmp_path):
     """source:=bag (issue 24 item 2): the hil graph's camera command line on the bag's
     camera/compressed gives the recorded joint angles again, frame for frame (measured: 207 of
-    207 identical), its stamps spaced as recorded (+-2 ms)."""
+    207 identical; 215 of 215 on another run), its stamps spaced as recorded (measured 0.000 ms
+    off; bound 0.1 ms)."""
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
@@ -184,4 +187,4 @@ def test_camera_node_plays_the_bag_at_its_own_stamps(hil_bag, tmp_path):
         f"recorded spacing {spacing.min() * 1e3:.1f}-{spacing.max() * 1e3:.1f} ms, played max error "
         f"{np.abs(np.diff(stamps) - spacing).max() * 1e3:.3f} ms"
     )
-    assert np.allclose(np.diff(stamps), spacing, atol=2e-3)
+    assert np.allclose(np.diff(stamps), spacing, atol=1e-4)

@@ -7,11 +7,12 @@ wbrd_angles PATH [--literal] [--no-tracking] [--overlay-dir DIR] [--masks-dir DI
     (/dev/videoN) and prints the angles per frame (deg; "nan" = not trusted), the search kind
     (full frame or tracking), and the rejected blobs with their reasons, for tuning
     config/vision.yaml.
-wbrd_angles --bag BAG [--params FILE ...] [--json]
+wbrd_angles --bag BAG [--params FILE ...] [--json] [--plot PNG]
     Re-vision of a recorded run: the frames the camera node measured (camera/compressed) run
     through the pipeline again with config/vision.yaml + the params files, compared frame by
     frame with the joint_states recorded: per joint RMS / max difference (deg) and the frames
-    whose validity differs; "identical" when the re-vision reproduces the recording exactly.
+    whose validity differs; "identical" when the re-vision reproduces the recording exactly;
+    --plot: the difference per joint over the run as a PNG.
     Exit 0, or 1 when the bag holds no frames.
 """
 
@@ -46,6 +47,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="wbrd_angles", description="Joint angles from marker images.")
     ap.add_argument("path", nargs="?", help="image, folder of images, video file or /dev/videoN")
     ap.add_argument("--bag", help="re-vision of a recorded run (its camera/compressed frames)")
+    ap.add_argument("--plot", help="--bag: write the difference per joint over time to this PNG")
     ap.add_argument("--literal", action="store_true", help="paper Algorithm 1 as printed")
     ap.add_argument("--no-tracking", action="store_true", help="full-frame detection on every frame")
     ap.add_argument("--params", action="append", default=[], help="extra params file (e.g. calibration)")
@@ -122,14 +124,38 @@ def main(argv: Optional[List[str]] = None) -> int:
     return 0 if i else 1
 
 
+def _plot(rev, path: Path) -> None:
+    """Re-measured minus recorded angle per joint (deg) against the frame stamps."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    t = rev.stamps - rev.stamps[0] if len(rev.stamps) else rev.stamps
+    for j in range(5):
+        ax.plot(t, np.degrees(rev.again[:, j] - rev.recorded[:, j]), lw=1, label=f"joint_{j + 1}")
+    ax.set_xlabel("time since the first frame [s]")
+    ax.set_ylabel("re-vision - recorded [deg]")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
 def _revision(a) -> int:
     from .revision import revise
 
     try:
-        s = revise(Path(a.bag), _config(a.params)).summary()
+        rev = revise(Path(a.bag), _config(a.params))
     except (ValueError, OSError) as exc:
         print(f"wbrd_angles: {exc}", file=sys.stderr)
         return 2
+    s = rev.summary()
+    if a.plot:
+        _plot(rev, Path(a.plot))
     if a.json:
         print(json.dumps(s))
     else:

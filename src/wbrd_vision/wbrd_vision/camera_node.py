@@ -82,6 +82,7 @@ class CameraNode(Node):
         if v.reference_hint:
             self.sub_ref = wros.create_sub(self, "reference", self._on_reference)
         self.src = None
+        self._clock_offset: Optional[int] = None  # ns, this clock - wall clock (recordings)
         if self.source_kind == "topic":
             self.sub = wros.create_sub(self, "camera/image_raw", self._on_image)
         else:
@@ -171,12 +172,16 @@ class CameraNode(Node):
         from std_msgs.msg import Header
 
         now = self.get_clock().now()
-        age = time.time() - t_cap
-        if self.source_kind not in ("video", "bag"):
-            age = max(age, 0.0)  # a live frame is never from the future
-        # a video's frame keeps its time in the file (its stamps keep the recording's spacing,
-        # a few ms ahead of the clock when the timer fires early)
-        stamp = Time(nanoseconds=now.nanoseconds - int(age * 1e9), clock_type=now.clock_type)
+        if self.source_kind in ("video", "bag"):
+            # a recording keeps its own spacing: its frame times on this clock through one
+            # offset taken at the first frame (a per-frame offset would carry the jitter of
+            # reading two clocks on a loaded machine)
+            if self._clock_offset is None:
+                self._clock_offset = now.nanoseconds - int(time.time() * 1e9)
+            ns = self._clock_offset + int(round(t_cap * 1e9))
+        else:
+            ns = now.nanoseconds - int(max(time.time() - t_cap, 0.0) * 1e9)  # never from the future
+        stamp = Time(nanoseconds=ns, clock_type=now.clock_type)
         self._handle(rgb, Header(stamp=stamp.to_msg(), frame_id="camera"))
 
     def _handle(self, rgb: Optional[np.ndarray], header) -> None:
