@@ -266,3 +266,18 @@ def test_lighting_out_of_range_is_reported(cfg):
     dark = synth.render(pts, th, 1, 640, 480, 700.0, rng, synth.Effects(gain=0.04))
     m = pipe.process(dark.image)
     assert "too dark or saturated" in pipe.seg.lighting and "lighting out of range" in m.reason
+
+
+def test_one_frame_at_the_zero_pose_makes_a_calibration(tmp_path, capsys):
+    """wbrd_calibrate zero on a single image of the twin at its zero pose (640x480) writes
+    offsets within 0.3 deg of 0 (measured 0.175 deg max, joint 1) and the frame size."""
+    img, _ = render_pose(np.zeros(5), 640, 480)
+    out = tmp_path / "cal.yaml"
+    assert (
+        calibrate_cli.main(["zero", "--source", str(_png(tmp_path / "zero.png", img)), "--out", str(out)])
+        == 0
+    )
+    c = cal.read_calibration(out)
+    print(f"zero offsets from one frame: {np.degrees(c.zero_offsets).round(3)} deg")
+    assert c.image_size == (640, 480)
+    assert np.abs(np.degrees(c.zero_offsets)).max() < 0.3

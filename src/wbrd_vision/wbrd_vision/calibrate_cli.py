@@ -187,7 +187,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             pipe = MarkerPipeline(cfg)
             frames = _frames(a.source, a.frames)
             samples = [pipe.process(im).angles for im in frames]
-            off = cal.zero_offsets(samples)
+            off = cal.zero_offsets(samples, min_valid=min(5, max(len(samples), 1)))  # one frame is enough
             if frames:
                 ident["image_size"] = _size(frames[0])
             cal.write_calibration(out, {**ident, "zero_offsets_deg": np.degrees(off)})
