@@ -17,6 +17,14 @@
     healthy_reports: 3           # after a fault: good reports in a row before actuations pass again
     reconnect_min: 0.25          # s, first delay before re-opening a failed port (doubles per try) ...
     reconnect_max: 2.0           # ... up to this
+    # Actuation admission (admission.py): stamps against the bridge's ROS clock (hil: sim time)
+    max_actuation_age: 0.2       # s: an older actuation is refused (the safe frame); = command_timeout
+    future_tolerance: 0.1        # s: stamped further ahead is refused (two 20 Hz ticks: hil's /clock is per tick)
+    stream_gap: 0.5              # s without an admitted actuation -> the stream restarts (never a backlog)
+    refusal_run: 3               # refusals in a row -> the stream restarts
+    # /diagnostics (bridge_status.py)
+    report_window: 5.0           # s: refusals and malformed telemetry this recent are reported (WARN)
+    malformed_error_rate: 1.0    # frames/s of malformed telemetry over report_window -> ERROR
 
 # Bring-up of a new robot (wbrd_bringup; the procedure in wbrd_bridge/bringup.py): thresholds
 # and step sizes. --jog-duty, --jog-frames, --ramp-step, --ramp-hold, --ramp-max, --move-deg,

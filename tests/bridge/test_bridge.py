@@ -113,6 +113,10 @@ def test_bridge_drives_the_board_through_a_pty(domain, ros, tmp_path):
     states = []
     wros.create_sub(ros.node, "board/state", states.append)
     cmd = wros.create_pub(ros.node, "actuation")
+
+    def now():  # a fresh stamp: the bridge refuses actuations older than max_actuation_age
+        return ros.node.get_clock().now().to_msg()
+
     try:
         wait_for(
             lambda: cmd.get_subscription_count() > 0 and [a for a in applied if "seq" in a],
@@ -126,16 +130,17 @@ def test_bridge_drives_the_board_through_a_pty(domain, ros, tmp_path):
         probe = [1, 1, 1, 1, 1]
 
         def probe_applied():
-            cmd.publish(wros.actuation_msg(wros.sec_to_stamp(0.5), probe, (1, 0)))
+            cmd.publish(wros.actuation_msg(now(), probe, (1, 0)))
             return any(a.get("enable") and a["duty"] == probe for a in applied)
 
         wait_for(probe_applied, 30, ros.spin, "the bridge to forward an actuation\n" + bridge.log())
         n_all, n0 = len(applied), len([a for a in applied if "seq" in a])
-        sent = []
-        for k in range(20):  # 20 actuations at the graph's 20 Hz
+        sent, stamps = [], []
+        for k in range(20):  # 20 actuations at the graph's 20 Hz, stamped now (fresh)
             duty = [10 + k, -20, 30, -40, 255]
             sent.append(duty)
-            cmd.publish(wros.actuation_msg(wros.sec_to_stamp(1.0 + 0.05 * k), duty, (1, 0)))
+            stamps.append(now())
+            cmd.publish(wros.actuation_msg(stamps[-1], duty, (1, 0)))
             end = time.monotonic() + 0.05
             while time.monotonic() < end:
                 ros.spin(0.01)
@@ -165,11 +170,11 @@ def test_bridge_drives_the_board_through_a_pty(domain, ros, tmp_path):
         wait_for(lambda: any(list(m.duty) == sent[-1] for m in states), 10, ros.spin, "board/state")
         last = [m for m in states if list(m.duty) == sent[-1]][-1]
         assert last.rear_pump and not last.front_pump and not last.watchdog
-        assert wros.stamp_to_sec(last.applied_stamp) == pytest.approx(1.0 + 0.05 * 19)
+        assert (last.applied_stamp.sec, last.applied_stamp.nanosec) == (stamps[-1].sec, stamps[-1].nanosec)
         wait_for(lambda: states[-1].rear_sealed, 10, ros.spin, "the rear cup's vacuum")
         # bad input: an actuation out of the PWM range -> refused, safe frame (PWM off, pumps holding)
         n = len(applied)
-        bad = wros.actuation_msg(wros.sec_to_stamp(2.05), [0] * 5, (1, 0))
+        bad = wros.actuation_msg(now(), [0] * 5, (1, 0))
         bad.duty[1] = 300
         cmd.publish(bad)
         # (the refusal, then a safe frame: under load the command time-out's safe frame can

@@ -82,7 +82,8 @@ class Rig:
         self.ros.spin(dt)
 
     def publish(self, duty, pumps):
-        self.pub.publish(wros.actuation_msg(wros.sec_to_stamp(1.0 + PERIOD * self.k), duty, pumps))
+        # stamped now: the bridge refuses actuations older than max_actuation_age
+        self.pub.publish(wros.actuation_msg(self.ros.node.get_clock().now().to_msg(), duty, pumps))
         self.sent.append((self.k, time.monotonic()))
         self.k += 1
 

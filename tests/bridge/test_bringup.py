@@ -239,7 +239,8 @@ def test_the_written_flip_makes_the_reversed_motor_follow_the_contract(domain, r
         # 10 s passed: the sign it moved in is the assertion, not how fast a loaded box is
         k, end = 0, time.monotonic() + 10.0
         while time.monotonic() < end and abs(math.degrees(q[-1][1] - q0)) < 3.0:
-            cmd.publish(wros.actuation_msg(wros.sec_to_stamp(1.0 + 0.05 * k), [0, -40, 0, 0, 0], (0, 1)))
+            stamp = ros.node.get_clock().now().to_msg()  # fresh: older ones are refused as stale
+            cmd.publish(wros.actuation_msg(stamp, [0, -40, 0, 0, 0], (0, 1)))
             k += 1
             t_next = time.monotonic() + 0.05
             while time.monotonic() < t_next:

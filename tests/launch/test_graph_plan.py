@@ -111,7 +111,8 @@ def test_hil_plan_links_the_twin_and_the_bridge_through_one_port():
     assert (
         "auto_start:=true" in nodes["wbrd_controller"] and "exit_when_done:=true" in nodes["wbrd_controller"]
     )
-    assert not any("use_sim_time" in a for argv in nodes.values() for a in argv)  # as in hw
+    # as in hw, but the bridge: it judges actuation ages on the twin's sim time (the stamps' base)
+    assert [n for n, argv in nodes.items() if any("use_sim_time" in a for a in argv)] == ["wbrd_bridge"]
     s = launcher.parse_args(["hil"], environ={})
     assert s.options.port and s.options.port.endswith(".tiva")  # a fresh /tmp path when none is given
     hw = {n.name for n in graph_plan.plan("hw", GraphOptions(port="/dev/null"), config=CONFIG)}

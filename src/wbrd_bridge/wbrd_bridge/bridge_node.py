@@ -23,10 +23,34 @@ resumes forwarding actuations only after ``healthy_reports`` good reports in a r
 never replays an actuation: the next one the controller sends is the first to move a motor
 (the controller decides whether a gait goes on; it sees the fault in ``board/state``).
 
-**Refused actuations** (|duty| > 255, both pumps off while a duty is non-zero): an error,
-and the safe frame instead. If no actuation arrives for ``command_timeout`` the bridge
+**Refused actuations** — each answered with the safe frame, counted by kind in
+``/diagnostics`` (WARN while any is within ``report_window``), logged (throttled):
+
+* ``malformed_payload``: the raw CDR bytes are not exactly one Actuation (the bridge
+  subscribes raw and reads them with ``actuation_cdr.parse_actuation``: a duty array of the
+  wrong length, a truncated or empty payload is refused, never deserialized into other values);
+* ``stale`` / ``future`` / ``not_advancing``: ``admission.Admission`` (older than
+  ``max_actuation_age`` on the bridge's ROS clock — sim time in hil, see admission.py — ahead
+  of it by more than ``future_tolerance``, a stamp not after the last admitted one), and never
+  a backlog: the subscription's queue is drained at each delivery so only the newest queued
+  actuation is judged (the older ones are counted ``superseded``, no frame), and after a gap
+  of ``stream_gap`` s or ``refusal_run`` refusals the first fresh one restarts the stream;
+* ``contract``: |duty| > 255, or both pumps off while a duty is non-zero.
+
+**Duty cap**: an admitted |duty| above ``duty_cap`` is clipped to it (counted ``clipped``),
+as the board clips to its own cap: the cap bounds what is driven, it does not stop a gait.
+
+If no actuation arrives for ``command_timeout`` the bridge
 sends the safe frame and repeats it every ``keepalive_period`` while idle, so the board's
 own watchdog trips only when the bridge or the link is gone.
+
+**Malformed telemetry** (the decoder's kinds: ``crc``, ``unknown_type``, ``wrong_length``,
+``echoed_command`` — a command frame coming back from the board) is counted by kind in
+``/diagnostics``: WARN while any is within ``report_window``, ERROR above
+``malformed_error_rate``. The message always says what is happening now
+(``bridge_status.bridge_status``, a pure function of the node's state), e.g. "cannot open
+PORT: ...: retrying in 0.5 s" while it retries after a board restart. Timers run on the
+steady clock (under sim time the ROS clock stands still while the twin waits for a frame).
 
 **Direction flip** (``direction_flip``, per joint, written by ``wbrd_bringup``): a motor wired
 reversed has its duty negated in every frame sent and in the duty the board reports back,
@@ -46,7 +70,8 @@ import time
 from typing import Any, Dict, Optional
 
 import serial
-from diagnostic_msgs.msg import DiagnosticStatus
+from builtin_interfaces.msg import Time
+from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 from std_srvs.srv import Trigger
 
@@ -54,11 +79,34 @@ from wbrd_common import ros as wros
 from wbrd_common.contract import N_JOINTS
 from wbrd_interfaces.msg import BoardState
 
+from .actuation_cdr import ActuationFormatError, parse_actuation
+from .admission import Admission, AdmissionConfig
+from .bridge_status import BridgeView, RecentEvents, bridge_status
 from .link_health import Backoff, HealthConfig, LinkHealth
 from .params import BridgeParams
-from .protocol import Boot, FrameDecoder, ProtocolError, Telemetry, check_duty, encode_command, stop_frame
+from .protocol import (
+    TYPE_COMMAND,
+    Boot,
+    FrameDecoder,
+    ProtocolError,
+    Telemetry,
+    check_duty,
+    encode_command,
+    stop_frame,
+)
 
 EXIT_PORT = 1
+
+
+def new_decoder() -> FrameDecoder:
+    """The bridge's telemetry decoder: a command frame from the board is an echo, counted."""
+    return FrameDecoder(unexpected={TYPE_COMMAND: "echoed_command"})
+
+
+def cap_duty(duty, cap: int):
+    """(duty with every |duty| clipped to ``cap``, sign kept; how many were clipped)."""
+    out = [max(-cap, min(cap, d)) for d in duty]
+    return out, sum(1 for a, b in zip(duty, out) if a != b)
 
 
 def check_actuation(duty, pumps) -> None:
@@ -99,15 +147,27 @@ class Bridge(LifecycleNode):
         self.next_reopen = 0.0
         self.safe = True
         self.frames_sent = self.refused = self.faults = self.recoveries = 0
-        self.decoder = FrameDecoder()
+        self.clipped = self.superseded = 0
+        self.refusals: Dict[str, int] = {}  # kind -> count since start
+        self.admission = Admission(
+            AdmissionConfig(p.max_actuation_age, p.future_tolerance, p.stream_gap, p.refusal_run)
+        )
+        self.recent_refused = RecentEvents(p.report_window)
+        self.recent_malformed = RecentEvents(p.report_window)
+        self._malformed_seen: Dict[str, int] = {}
+        self.malformed_total: Dict[str, int] = {}  # kind -> count since start
+        self.decoder = new_decoder()
         self.state_pub = wros.create_pub(self, "board/state")
         self.diag_pub = wros.create_pub(self, "/diagnostics")
-        wros.create_sub(self, "actuation", self._on_actuation)
+        self.act_sub = wros.create_sub(self, "actuation", self._on_actuation, raw=True)
         wros.create_sub(self, "estop", self._on_estop_topic)
         self.create_service(Trigger, "~/estop", self._srv_estop)
         self.create_service(Trigger, "~/estop_reset", self._srv_estop_reset)
-        self.create_timer(0.005, self._poll)
-        self.create_timer(1.0, self._diagnostics)
+        # steady timers: under use_sim_time (hil) the ROS clock stands still while the twin
+        # waits for the board's frame, and the bridge must keep reading the port meanwhile
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.005, self._poll, clock=self.steady)
+        self.create_timer(1.0, self._diagnostics, clock=self.steady)
         if p.autostart:
             if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
                 self.trigger_activate()
@@ -121,7 +181,9 @@ class Bridge(LifecycleNode):
         except (serial.SerialException, ValueError, OSError) as exc:
             self.error = f"cannot open {self.port_name}: {exc}"
             return False
-        self.decoder = FrameDecoder()
+        self._count_malformed()  # the old decoder's last counts, then a fresh one
+        self.decoder = new_decoder()
+        self._malformed_seen = {}
         self.health.reset()
         return True
 
@@ -211,31 +273,76 @@ class Bridge(LifecycleNode):
         self.health.reset()
         self._diagnostics()
 
-    def _on_actuation(self, msg) -> None:
-        """One actuation -> exactly one command frame (the safe frame if refused, faulted or
-        e-stopped)."""
+    def _take_queued(self):
+        """Every actuation already queued behind the one being handled, oldest first (the
+        executor hands them over one per wake-up; a stalled delivery queues up to the
+        reader's depth)."""
+        out = []
+        try:
+            with self.act_sub.handle:
+                while True:
+                    taken = self.act_sub.handle.take_message(self.act_sub.msg_type, True)
+                    if taken is None:
+                        return out
+                    out.append(taken[0])
+        except Exception:  # a destroyed subscription (shutdown): nothing more to take
+            return out
+
+    def _refuse(self, kind: str, why: str) -> None:
+        """A refused actuation: counted by kind, logged (throttled), the safe frame sent."""
+        self.refused += 1
+        self.refusals[kind] = self.refusals.get(kind, 0) + 1
+        self.recent_refused.add(time.monotonic(), kind, text=why)
+        self.get_logger().error(
+            f"refused actuation ({kind}: {why}): sending the safe frame", throttle_duration_sec=1.0
+        )
+        self._send_safe()
+
+    def _on_actuation(self, data: bytes) -> None:
+        """One actuation (its raw CDR bytes; only the newest queued one is judged) -> exactly
+        one command frame (the safe frame if refused, faulted or e-stopped)."""
         if not self.active:
+            return
+        queued = self._take_queued()
+        if queued:
+            self.superseded += len(queued)
+            self.refusals["superseded"] = self.refusals.get("superseded", 0) + len(queued)
+            self.recent_refused.add(
+                time.monotonic(), "superseded", len(queued), f"{len(queued)} queued behind a newer one"
+            )
+            data = queued[-1]
+        try:
+            act = parse_actuation(data)
+        except ActuationFormatError as exc:
+            self._refuse("malformed_payload", str(exc))
             return
         if self.fault is not None or self.estop:
             self.refused += 1
             self._send_safe()
             return
+        verdict = self.admission.judge(act.stamp_ns, self.get_clock().now().nanoseconds, time.monotonic())
+        if not verdict.admit:
+            self._refuse(verdict.kind, verdict.reason)
+            return
+        if verdict.restart and self.admission.restarts > 1:
+            self.get_logger().info(f"actuation stream restarted (age {verdict.age:.3f} s)")
         try:
-            duty, pumps, enable = wros.actuation_values(msg)
-            duty = check_duty(duty)
+            enable = act.enable
+            duty = check_duty(act.duty if enable else [0] * N_JOINTS)
+            pumps = (int(act.rear_pump), int(act.front_pump))
             check_actuation(duty, pumps)
+            duty, n_clipped = cap_duty(duty, self.cfg.duty_cap)
             seq = self._next_seq()
             frame = encode_command([d * f for d, f in zip(duty, self.flip)], pumps, seq, enable=enable)
-        except (ProtocolError, wros.ContractError) as exc:
-            self.refused += 1
-            self.get_logger().error(f"refused actuation ({exc}): sending the safe frame")
-            self._send_safe()
+        except ProtocolError as exc:
+            self._refuse("contract", str(exc))
             return
+        self.clipped += n_clipped
         self.duty = duty
         self.pumps = pumps
         self.last_command = time.monotonic()
         self.safe = not enable
-        self.sent_stamps[seq] = msg.header.stamp
+        self.sent_stamps[seq] = Time(sec=act.sec, nanosec=act.nanosec)
         self.sent_stamps.pop((seq - 128) & 0xFF, None)
         self._write(frame, seq)
 
@@ -258,6 +365,8 @@ class Bridge(LifecycleNode):
                 self._on_telemetry(frame, now)
             elif isinstance(frame, Boot):
                 self._on_boot(frame)
+        if self._count_malformed(now):
+            self._diagnostics()
         if not self.active or self.port is None:
             return
         if now - self.last_telemetry > self.cfg.telemetry_timeout and self.fault is None:
@@ -375,15 +484,54 @@ class Bridge(LifecycleNode):
         return resp
 
     # ----------------------------------------------------------- diagnostics
+    def malformed_counts(self) -> Dict[str, int]:
+        """Malformed telemetry since the port was opened, by kind (``crc``: CRC failures that
+        are not a frame of the wrong length)."""
+        d = self.decoder
+        m = dict(d.malformed)
+        return {"crc": d.crc_errors - m.get("wrong_length", 0), **m}
+
+    def _count_malformed(self, now: Optional[float] = None) -> bool:
+        """Move the decoder's new malformed counts into the report window; True if any. The
+        first of a kind is logged as a warning, later ones throttled."""
+        now = time.monotonic() if now is None else now
+        new = False
+        for kind, n in self.malformed_counts().items():
+            d = n - self._malformed_seen.get(kind, 0)
+            if d > 0:
+                self.recent_malformed.add(now, kind, d)
+                self.malformed_total[kind] = self.malformed_total.get(kind, 0) + d
+                self.get_logger().warning(
+                    f"malformed telemetry from the board: {kind} (+{d}, {self.malformed_total[kind]} in all)",
+                    throttle_duration_sec=1.0,
+                )
+                new = True
+            self._malformed_seen[kind] = n
+        return new
+
+    def view(self, now: Optional[float] = None) -> BridgeView:
+        """The node's state as ``bridge_status`` reads it."""
+        now = time.monotonic() if now is None else now
+        p = self.cfg
+        return BridgeView(
+            port=self.port_name,
+            active=self.active,
+            port_open=self.port is not None,
+            error=self.error,
+            fault=self.fault,
+            estop_reason=self.estop_reason if self.estop else None,
+            retry_in=(self.next_reopen - now) if self.port is None else None,
+            good_reports=self.health.good,
+            healthy_reports=p.healthy_reports,
+            malformed=self.recent_malformed.counts(now),
+            refused=self.recent_refused.counts(now),
+            last_refusal=self.recent_refused.last,
+            window=p.report_window,
+            malformed_error_rate=p.malformed_error_rate,
+        )
+
     def _diagnostics(self) -> None:
-        if self.fault or self.estop or (self.error and not self.active):
-            level = DiagnosticStatus.ERROR
-        else:
-            level = DiagnosticStatus.OK
-        if self.estop:
-            msg = f"e-stop latched: {self.estop_reason}"
-        else:
-            msg = self.fault or self.error or ("active" if self.active else "inactive")
+        level, msg = bridge_status(self.view())
         self.diag_pub.publish(
             wros.diagnostic_array(
                 self,
@@ -393,7 +541,11 @@ class Bridge(LifecycleNode):
                     "port": self.port_name,
                     "frames_sent": self.frames_sent,
                     "crc_errors": self.decoder.crc_errors,
+                    **{f"malformed_{k}": n for k, n in sorted(self.malformed_total.items())},
                     "refused": self.refused,
+                    **{f"refused_{k}": n for k, n in sorted(self.refusals.items())},
+                    "clipped": self.clipped,
+                    "stream_restarts": self.admission.restarts,
                     "faults": self.faults,
                     "recoveries": self.recoveries,
                     "estop": self.estop,

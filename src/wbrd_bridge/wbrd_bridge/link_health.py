@@ -85,6 +85,11 @@ class LinkHealth:
             return f"board sequence stuck at {t.seq}: {len(self.unacked)} frames sent since, none accepted"
         return None
 
+    @property
+    def good(self) -> int:
+        """Good reports in a row so far (what ``healthy`` counts towards ``healthy_reports``)."""
+        return self._good
+
     def healthy(self) -> bool:
         """Enough good reports in a row (watchdog clear, no new errors, seq advancing)."""
         return self._good >= self.cfg.healthy_reports and len(self.unacked) < self.cfg.seq_stuck_frames

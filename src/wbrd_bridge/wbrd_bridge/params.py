@@ -55,6 +55,42 @@ class BridgeParams:
         "first delay before re-opening a failed port (doubles per try)", "s", gt=0.0, le=10.0
     )
     reconnect_max: float = param("longest delay between re-open tries", "s", gt=0.0, le=60.0)
+    max_actuation_age: float = param(
+        "an actuation whose stamp (its measurement's) is older than this on the bridge's ROS clock "
+        "is refused: the safe frame instead",
+        "s",
+        gt=0.0,
+        le=5.0,
+    )
+    future_tolerance: float = param(
+        "an actuation stamped ahead of the bridge's ROS clock by more than this is refused "
+        "(hil: /clock comes per tick, so at least one control period)",
+        "s",
+        ge=0.0,
+        le=5.0,
+    )
+    stream_gap: float = param(
+        "no admitted actuation for this long (steady clock) -> the stream restarts: the next fresh "
+        "actuation is the new baseline whatever its stamp, older ones behind it are refused",
+        "s",
+        gt=0.0,
+        le=60.0,
+    )
+    refusal_run: int = param("refusals in a row -> the stream restarts (as after stream_gap)", ge=1, le=1000)
+    report_window: float = param(
+        "/diagnostics: a refused actuation or a malformed telemetry frame within this long is "
+        "reported (WARN)",
+        "s",
+        gt=0.0,
+        le=600.0,
+    )
+    malformed_error_rate: float = param(
+        "/diagnostics ERROR when malformed telemetry frames (CRC errors, unknown type, wrong length, "
+        "an echoed command) come faster than this over report_window",
+        "frames/s",
+        gt=0.0,
+        le=1000.0,
+    )
 
 
 @dataclass(frozen=True)

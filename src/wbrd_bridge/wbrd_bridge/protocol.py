@@ -70,7 +70,7 @@ from __future__ import annotations
 import binascii
 import math
 from dataclasses import dataclass
-from typing import List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from wbrd_common.contract import DUTY_MAX, N_JOINTS  # 8-bit PWM, 5 joints
 
@@ -82,6 +82,8 @@ COMMAND_LEN = 14
 TELEMETRY_LEN = 18
 BOOT_LEN = 8
 _LEN = {TYPE_COMMAND: COMMAND_LEN, TYPE_TELEMETRY: TELEMETRY_LEN, TYPE_BOOT: BOOT_LEN}
+MIN_FRAME = 5  # sync, type, CRC
+MALFORMED_SCAN = 32  # bytes: the longest frame FrameDecoder looks for when classifying a malformed one
 
 RESET_POWER_ON = 0x01
 RESET_EXTERNAL = 0x02
@@ -336,10 +338,29 @@ class FrameDecoder:
     Resynchronises on the sync word after garbage or a corrupt frame; counts both. A
     corrupt frame drops only its first byte, so a frame that starts inside it is found.
     The C firmware's decoder (firmware/core/frame.c) follows exactly this algorithm.
+
+    **Malformed frames by kind** (``malformed``; what a sender that is not the expected
+    board sends, CRC-valid), judged from the bytes at hand, never changing what is decoded:
+    ``unknown_type`` (a sync word and a type byte not in the table, CRC-valid at some length
+    up to ``MALFORMED_SCAN``), ``wrong_length`` (a known type whose CRC fails at its length but
+    holds at another: a subset of ``crc_errors``, which counts every CRC failure as the C
+    decoder does), and each type in ``unexpected`` (type byte -> kind, e.g. the bridge's
+    ``{TYPE_COMMAND: "echoed_command"}``): well-formed, counted under its kind and not returned.
     """
 
-    def __init__(self, max_buffer: int = 4096, extra_types: Optional[Mapping[int, int]] = None):
+    def __init__(
+        self,
+        max_buffer: int = 4096,
+        extra_types: Optional[Mapping[int, int]] = None,
+        unexpected: Optional[Mapping[int, str]] = None,
+    ):
         self._len = {**_LEN, **(extra_types or {})}  # type byte -> frame length
+        self._unexpected = dict(unexpected or {})
+        self.malformed: Dict[str, int] = {
+            "unknown_type": 0,
+            "wrong_length": 0,
+            **{k: 0 for k in self._unexpected.values()},
+        }
         self._buf = bytearray()
         self.crc_errors = 0
         self.dropped_bytes = 0
@@ -362,6 +383,8 @@ class FrameDecoder:
                 break
             n = self._len.get(self._buf[2])
             if n is None:  # not a frame start: skip this sync byte
+                if self._crc_valid_at(range(MIN_FRAME, MALFORMED_SCAN + 1)):
+                    self.malformed["unknown_type"] += 1
                 self.dropped_bytes += 1
                 del self._buf[:1]
                 continue
@@ -371,12 +394,26 @@ class FrameDecoder:
             body = frame[2:-2]
             if crc16_ccitt(body) != int.from_bytes(frame[-2:], "big"):
                 self.crc_errors += 1
+                if self._crc_valid_at(L for L in range(MIN_FRAME, MALFORMED_SCAN + 1) if L != n):
+                    self.malformed["wrong_length"] += 1
                 self.dropped_bytes += 1
                 del self._buf[:1]
                 continue
             del self._buf[:n]
+            kind = self._unexpected.get(body[0])
+            if kind is not None:
+                self.malformed[kind] += 1
+                continue
             out.append(_decode_body(body) if body[0] in _LEN else RawFrame(body[0], body))
         if len(self._buf) > self._max:
             self.dropped_bytes += len(self._buf)
             self._buf.clear()
         return out
+
+    def _crc_valid_at(self, lengths) -> bool:
+        """The buffer (a sync word first) holds a CRC-valid frame of one of ``lengths``."""
+        buf = self._buf
+        return any(
+            L <= len(buf) and crc16_ccitt(bytes(buf[2 : L - 2])) == int.from_bytes(buf[L - 2 : L], "big")
+            for L in lengths
+        )

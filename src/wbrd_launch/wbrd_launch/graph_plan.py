@@ -217,7 +217,12 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                         + _opt("scenario", o.scenario)
                     ),
                 ),
-                NodeRule("wbrd_bridge", lambda o: _opt("port", o.port) + ["open_timeout:=60.0"]),
+                # the bridge judges actuation ages against the stamps' time base: the twin's
+                # sim time (/clock), see wbrd_bridge/admission.py
+                NodeRule(
+                    "wbrd_bridge",
+                    lambda o: _opt("port", o.port) + ["open_timeout:=60.0", "use_sim_time:=true"],
+                ),
             ),
             ends_run=("wbrd_controller",),
         ),
