@@ -3,8 +3,9 @@ Algorithm 2 steps 6-19), as a lifecycle node (hardware is touched).
 
 Consumes exactly what the twin consumes — ``actuation`` (wbrd_interfaces/Actuation: duties,
 pumps, enable) — and sends exactly one command frame per actuation (``wbrd_bridge.protocol``);
-publishes ``board/state`` (wbrd_interfaces/BoardState) from each telemetry frame, with the
-stamp of the actuation whose frame the board reports applied.
+publishes ``board/state`` (wbrd_interfaces/BoardState) from each telemetry frame, stamped
+with its receipt on the PC's system clock (also in hil, where the bridge's ROS clock is the
+twin's sim time), with the stamp of the actuation whose frame the board reports applied.
 
 Lifecycle: configure opens the port (retrying for ``open_timeout`` s at start: a port that
 cannot be opened makes the process exit 1 with the reason, so the graph stops), activate
@@ -166,6 +167,7 @@ class Bridge(LifecycleNode):
         # steady timers: under use_sim_time (hil) the ROS clock stands still while the twin
         # waits for the board's frame, and the bridge must keep reading the port meanwhile
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.wall = Clock(clock_type=ClockType.SYSTEM_TIME)
         self.create_timer(0.005, self._poll, clock=self.steady)
         self.create_timer(1.0, self._diagnostics, clock=self.steady)
         if p.autostart:
@@ -421,7 +423,7 @@ class Bridge(LifecycleNode):
 
     def _publish_board_state(self, t: Telemetry) -> None:
         msg = BoardState()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self.wall.now().to_msg()  # receipt on the PC's clock (hil too)
         stamp = self.sent_stamps.get(t.seq)
         if stamp is not None:
             msg.applied_stamp = stamp

@@ -362,11 +362,13 @@ class FrameDecoder:
             **{k: 0 for k in self._unexpected.values()},
         }
         self._buf = bytearray()
+        self._suspects: List[Tuple[str, Optional[int], bytearray]] = []
         self.crc_errors = 0
         self.dropped_bytes = 0
         self._max = max_buffer
 
     def feed(self, data: bytes) -> List[Union[Command, Telemetry, Boot, RawFrame]]:
+        self._classify(data)
         self._buf += data
         out = []
         while True:
@@ -383,8 +385,7 @@ class FrameDecoder:
                 break
             n = self._len.get(self._buf[2])
             if n is None:  # not a frame start: skip this sync byte
-                if self._crc_valid_at(range(MIN_FRAME, MALFORMED_SCAN + 1)):
-                    self.malformed["unknown_type"] += 1
+                self._suspect("unknown_type", None)
                 self.dropped_bytes += 1
                 del self._buf[:1]
                 continue
@@ -394,8 +395,7 @@ class FrameDecoder:
             body = frame[2:-2]
             if crc16_ccitt(body) != int.from_bytes(frame[-2:], "big"):
                 self.crc_errors += 1
-                if self._crc_valid_at(L for L in range(MIN_FRAME, MALFORMED_SCAN + 1) if L != n):
-                    self.malformed["wrong_length"] += 1
+                self._suspect("wrong_length", n)
                 self.dropped_bytes += 1
                 del self._buf[:1]
                 continue
@@ -410,10 +410,25 @@ class FrameDecoder:
             self._buf.clear()
         return out
 
-    def _crc_valid_at(self, lengths) -> bool:
-        """The buffer (a sync word first) holds a CRC-valid frame of one of ``lengths``."""
-        buf = self._buf
-        return any(
-            L <= len(buf) and crc16_ccitt(bytes(buf[2 : L - 2])) == int.from_bytes(buf[L - 2 : L], "big")
-            for L in lengths
-        )
+    def _suspect(self, kind: str, length: Optional[int]) -> None:
+        """A sync word that starts no valid frame: a malformed frame of ``kind`` if the bytes
+        from it are CRC-valid at some length up to MALFORMED_SCAN (other than the type's
+        ``length``); judged once that many bytes have come (``_classify``), whatever the
+        decoder has consumed meanwhile."""
+        if len(self._suspects) < 8:
+            self._suspects.append((kind, length, bytearray(self._buf[:MALFORMED_SCAN])))
+            self._classify(b"")
+
+    def _classify(self, data: bytes) -> None:
+        keep = []
+        for kind, length, head in self._suspects:
+            head += data[: MALFORMED_SCAN - len(head)]
+            hit = any(
+                L != length and crc16_ccitt(bytes(head[2 : L - 2])) == int.from_bytes(head[L - 2 : L], "big")
+                for L in range(MIN_FRAME, min(len(head), MALFORMED_SCAN) + 1)
+            )
+            if hit:
+                self.malformed[kind] += 1
+            elif len(head) < MALFORMED_SCAN:
+                keep.append((kind, length, head))
+        self._suspects = keep
