@@ -290,15 +290,33 @@ class Bridge(LifecycleNode):
         except Exception:  # a destroyed subscription (shutdown): nothing more to take
             return out
 
+    def _count_refusal(self, kind: str, why: str, n: int = 1) -> None:
+        self.refused += n
+        self.refusals[kind] = self.refusals.get(kind, 0) + n
+        self.recent_refused.add(time.monotonic(), kind, n, why)
+
     def _refuse(self, kind: str, why: str) -> None:
         """A refused actuation: counted by kind, logged (throttled), the safe frame sent."""
-        self.refused += 1
-        self.refusals[kind] = self.refusals.get(kind, 0) + 1
-        self.recent_refused.add(time.monotonic(), kind, text=why)
+        self._count_refusal(kind, why)
         self.get_logger().error(
             f"refused actuation ({kind}: {why}): sending the safe frame", throttle_duration_sec=1.0
         )
         self._send_safe()
+
+    def _supersede(self, older) -> None:
+        """Actuations queued behind a newer one: never driven, no frame; counted
+        ``superseded`` (``malformed_payload`` when not even an Actuation)."""
+        bad = 0
+        for data in older:
+            try:
+                parse_actuation(data)
+            except ActuationFormatError as exc:
+                bad += 1
+                self._count_refusal("malformed_payload", f"{exc} (queued)")
+        if len(older) > bad:
+            n = len(older) - bad
+            self._count_refusal("superseded", f"{n} queued behind a newer one", n)
+        self.superseded += len(older) - bad
 
     def _on_actuation(self, data: bytes) -> None:
         """One actuation (its raw CDR bytes; only the newest queued one is judged) -> exactly
@@ -307,12 +325,12 @@ class Bridge(LifecycleNode):
             return
         queued = self._take_queued()
         if queued:
-            self.superseded += len(queued)
-            self.refusals["superseded"] = self.refusals.get("superseded", 0) + len(queued)
-            self.recent_refused.add(
-                time.monotonic(), "superseded", len(queued), f"{len(queued)} queued behind a newer one"
-            )
+            self._supersede([data] + queued[:-1])
             data = queued[-1]
+            self.get_logger().warning(
+                f"{len(queued)} actuations were queued behind this one: only the newest is judged",
+                throttle_duration_sec=1.0,
+            )
         try:
             act = parse_actuation(data)
         except ActuationFormatError as exc:
