@@ -29,7 +29,12 @@ enable byte lands on the padding: see wbrd_bridge/actuation_cdr.py), PWM off; th
 stream goes on.
 
 Measured (``WBRD_TEST_DOMAIN_BASE=120 .venv/bin/python -m pytest -q -s
-tests/graph/test_bridge_hostile.py``, the 2-core box shared with other runs): FIGURES
+tests/graph/test_bridge_hostile.py``, the 2-core box shared with other runs): the stall
+10.6 s (twice), 200 actuations published into it, all 200 refused (superseded: the bridge
+drains its queue and judges only the newest, which was fresh), the board applied 0 stale
+ones, the oldest it applied after the release 0.003-0.007 s old; 12 wrong-length payloads:
+9 refused, the 3 int16[4] read disabled, 0 driven, the good stream among them 24 of 24
+applied.
 """
 
 import struct
