@@ -49,7 +49,7 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
 PERIOD = 0.05
 MAX_AGE = 0.2  # config/bridge.yaml max_actuation_age
 MARGIN = 0.05  # one control period: the bridge -> board leg and the clock mapping
-MIN_STALL = 5.0  # s: the recipe stalls ~10 s; below 5 s it did not reproduce the attack
+MIN_STALL = 100  # actuations published into the stall (~200 measured at 20 Hz); fewer: no attack
 BAD_TAGS = 30_000  # tags of the wrong-length payloads start here (duty[1] >= 151)
 
 
@@ -130,14 +130,14 @@ def test_a_stalled_then_released_backlog_is_never_applied(rig):
         s.spin,
         "an actuation after the empty message applied\n" + bridge.log()[-3000:],
     )
-    t_release = time.monotonic()
+    t_release, k_release = time.monotonic(), s.k
     s.ticks(20)  # 1 s more of the stream
     wait_for(lambda: s.count("stream_restarts") >= 2, 5, s.spin, f"the bridge's report {s.diag}")
     stall = t_release - t_empty
     after = [a for a in _driven(applied) if _k(a["duty"]) >= k_empty]
     ages = [(a["t"] - offset) - s.pub_t[_k(a["duty"])] for a in after]
     stale = [age for age in ages if age > MAX_AGE + MARGIN]
-    into_stall = sum(1 for k, t in s.pub_t.items() if k >= k_empty and t <= t_release)
+    into_stall = k_release - k_empty  # counted in the stream's own ticks
     refused = s.count("refused_stale") + s.count("refused_superseded")
     print(
         f"\n[hostile] stall {stall:.1f} s, {into_stall} actuations published into it; the board applied "
@@ -145,7 +145,7 @@ def test_a_stalled_then_released_backlog_is_never_applied(rig):
         f"bridge: refused stale {s.count('refused_stale')}, superseded {s.count('refused_superseded')}, "
         f"stream restarts {s.count('stream_restarts')}"
     )
-    assert stall >= MIN_STALL, "the empty message did not stall delivery: the attack did not happen"
+    assert into_stall >= MIN_STALL, "the empty message did not stall delivery: the attack did not happen"
     assert stale == [], f"the board applied {len(stale)} stale actuations (ages {stale[:10]})"
     assert len(after) >= 10, "the stream did not drive again after the stall"
     # the backlog reached the bridge and was refused there (all but the fresh tail of it)

@@ -1,7 +1,13 @@
 """A message crosses DDS between two packages' nodes, each its own process, with no test
 node in between: wbrd_player (wbrd_bag) replays recorded actuations (duties + pumps) into
 wbrd_bridge (wbrd_bridge), which drives the emulated TIVA board over a pty, one frame per
-actuation. What the board applied is read from the emulator."""
+actuation. What the board applied is read from the emulator.
+
+The replay runs on the bag's time, as a replay onto hardware must: the bridge refuses an
+actuation older than ``max_actuation_age`` on its ROS clock, so the player publishes
+``/clock`` from the bag (``clock``) and the bridge follows it (``use_sim_time``); each
+actuation is stamped with its own log time, and a disabled lead-in 1 s before them lets the
+bridge's clock run before the first one (the bridge's /clock subscription is best effort)."""
 
 import pytest
 from rclpy.serialization import serialize_message
@@ -17,16 +23,21 @@ def test_player_to_bridge_to_board(domain, tmp_path):
     bag.add_topic("/wbrd/actuation", "wbrd_interfaces/msg/Actuation", qos_yaml())
     t0 = 1_700_000_000_000_000_000
     duties = [[k, -k, 2 * k, -2 * k, 100] for k in range(1, 11)]
+    lead_in = wros.actuation_msg(wros.sec_to_stamp(t0 * 1e-9), [0] * 5, (1, 1), enable=False)
+    bag.write("/wbrd/actuation", serialize_message(lead_in), t0)
     for k, d in enumerate(duties):
-        msg = wros.actuation_msg(wros.sec_to_stamp(0.05 * k), d, (1, 0))
-        bag.write("/wbrd/actuation", serialize_message(msg), t0 + (k + 1) * 50_000_000)
+        t = t0 + 1_000_000_000 + k * 50_000_000
+        msg = wros.actuation_msg(wros.sec_to_stamp(t * 1e-9), d, (1, 0))
+        bag.write("/wbrd/actuation", serialize_message(msg), t)
     bag.close()
 
     emu, link, applied = board_emulator(tmp_path)
     bridge = NodeProcess(
         "wbrd_bridge",
         "wbrd_bridge",
-        node_args("wbrd_bridge", "-p", f"port:={link}", "-p", "command_timeout:=5.0"),
+        node_args(
+            "wbrd_bridge", "-p", f"port:={link}", "-p", "command_timeout:=5.0", "-p", "use_sim_time:=true"
+        ),
         domain,
         tmp_path,
     )
@@ -38,7 +49,9 @@ def test_player_to_bridge_to_board(domain, tmp_path):
             "-p",
             f"bag:={tmp_path / 'gait'}",
             "-p",
-            "wait_for:=node:wbrd_bridge",
+            "wait_for:=node:wbrd_bridge,topic:/clock",
+            "-p",
+            "clock:=true",
             "-p",
             "wait_timeout:=30.0",
         ),
