@@ -59,19 +59,12 @@ def _board(link: Path) -> PtyBoard:
     return PtyBoard(Board(**board_params()), str(link)).start()
 
 
-def _bridge(domain, tmp_path, link):
+def _bridge(domain, tmp_path, link, *params):
+    args = [f"port:={link}", "report_window:=2.0", "malformed_error_rate:=2.0", *params]
     return NodeProcess(
         "wbrd_bridge",
         "wbrd_bridge",
-        node_args(
-            "wbrd_bridge",
-            "-p",
-            f"port:={link}",
-            "-p",
-            "report_window:=2.0",
-            "-p",
-            "malformed_error_rate:=2.0",
-        ),
+        node_args("wbrd_bridge", *[x for a in args for x in ("-p", a)]),
         domain,
         tmp_path,
     )
@@ -137,3 +130,32 @@ def test_diagnostics_say_what_happens_now_across_a_board_restart(rig):
     _, lv, msg, v = d.wait(lambda lv, msg, v: lv == OK, 15, "OK on the new board")
     print(f"[reports] new board: {msg!r} (recoveries {v['recoveries']})")
     assert msg == "forwarding actuations" and v["recoveries"] == "1"
+
+
+def test_the_bridge_clips_to_duty_cap(ros, domain, tmp_path):
+    """``duty_cap`` 80: an actuation beyond it is clipped to it, sign kept (as the board clips
+    to its own cap), counted ``clipped``; within it, unchanged. Read from the board's frames."""
+    link = tmp_path / "tiva"
+    board = _board(link)
+    bridge = _bridge(domain, tmp_path, link, "duty_cap:=80")
+    d = Diags(ros)
+    pub = wros.create_pub(ros.node, "actuation")
+    sent = [[200, -255, 80, -81, 10], [10, 20, -30, 40, -50]]
+
+    def got():
+        return [list(f.duty) for f in board.applied if f.enable]
+
+    def publish_until_applied():
+        for duty in sent:
+            pub.publish(wros.actuation_msg(ros.node.get_clock().now().to_msg(), duty, (1, 0)))
+        return [80, -80, 80, -80, 10] in got() and sent[1] in got()
+
+    try:
+        wait_for(publish_until_applied, 30, lambda: ros.spin(0.05), f"the capped frames\n{bridge.log()}")
+        d.wait(lambda lv, msg, v: int(v.get("clipped", 0)) >= 3, 5, "the clipped count")
+    finally:
+        rc = bridge.stop()
+        board.close()
+    assert rc == 0, bridge.log()
+    assert all(max(abs(x) for x in duty) <= 80 for duty in got())
+    assert int(d.all[-1][3]["clipped"]) % 3 == 0  # three joints per capped actuation
