@@ -28,6 +28,9 @@ one arrives padded to the 32 bytes of a good payload and reads as a disabled act
 enable byte lands on the padding: see wbrd_bridge/actuation_cdr.py), PWM off; the good
 stream goes on.
 
+**One at a time** (nothing to drain): actuations stamped 1 s old, 1 s ahead, or with the
+last good one's stamp are refused as ``stale`` / ``future`` / ``not_advancing``, none driven.
+
 Measured (``WBRD_TEST_DOMAIN_BASE=120 .venv/bin/python -m pytest -q -s
 tests/graph/test_bridge_hostile.py``, the 2-core box shared with other runs): the stall
 10.6 s (twice), 200 actuations published into it, all 200 refused (superseded: the bridge
@@ -91,7 +94,8 @@ class Stream:
         if now >= self.next_t:
             self.next_t = now + PERIOD
             self.pub_t[self.k] = time.monotonic()
-            self.pub.publish(wros.actuation_msg(self.stamp(), _tag(self.k), (1, 0)))
+            self.last_stamp = self.stamp()
+            self.pub.publish(wros.actuation_msg(self.last_stamp, _tag(self.k), (1, 0)))
             self.k += 1
         self.ros.spin(dt)
 
@@ -201,3 +205,45 @@ def test_wrong_length_raw_messages_are_refused_and_never_driven(rig):
     assert s.count("refused_malformed_payload") == n_refusable
     assert all(k < s.k for k in driven)  # nothing driven but a good actuation's tag
     assert len(good) >= k_end - k_first - 2  # the good stream goes on (a loaded box may lose one)
+
+
+def test_stale_future_and_repeated_stamps_are_refused_by_the_node(rig):
+    """The admission path through the node, one actuation at a time (no backlog to drain):
+    stamped 1 s old, 1 s ahead, and with the stamp of the last good one; each tagged, none
+    driven, each counted by its kind; the good stream goes on."""
+    from builtin_interfaces.msg import Time
+
+    s, bridge, applied = rig
+
+    def shifted(dt: float):
+        t = s.ros.node.get_clock().now().nanoseconds + int(dt * 1e9)
+        return Time(sec=t // 10**9, nanosec=t % 10**9)
+
+    cases = {
+        "stale": lambda: shifted(-1.0),
+        "future": lambda: shifted(1.0),
+        "not_advancing": lambda: s.last_stamp,
+    }
+    tags = {}
+    for rep in range(2):
+        for i, (kind, stamp) in enumerate(cases.items()):
+            k = BAD_TAGS + 100 + 10 * rep + i
+            s.pub.publish(wros.actuation_msg(stamp(), _tag(k), (1, 0)))
+            tags[k] = kind
+            s.ticks(2)
+    k_end = s.k
+    wait_for(
+        lambda: (
+            all(s.count(f"refused_{kind}") >= 2 for kind in cases)
+            and any(_k(a["duty"]) >= k_end - 1 for a in _driven(applied))
+        ),
+        10,
+        s.spin,
+        f"the refusals by kind\n{s.diag}",
+    )
+    driven = {_k(a["duty"]) for a in _driven(applied)}
+    print(
+        f"\n[hostile] refused by kind: { {kind: s.count(f'refused_{kind}') for kind in cases} }, driven 0 of them"
+    )
+    assert not driven & set(tags)
+    assert {kind: s.count(f"refused_{kind}") for kind in cases} == {kind: 2 for kind in cases}

@@ -95,13 +95,11 @@ class Admission:
         clock reads ``now_ns`` and its steady clock ``steady`` (s)."""
         age = (now_ns - stamp_ns) / NS
         if age > self.cfg.max_age:
-            return self._refuse(
-                "stale", f"stale: {age:.3f} s old (max_actuation_age {self.cfg.max_age} s)", age
-            )
+            return self._refuse("stale", f"{age:.3f} s old (max_actuation_age {self.cfg.max_age} s)", age)
         if -age > self.cfg.future_tolerance:
             return self._refuse(
                 "future",
-                f"from the future: stamped {-age:.3f} s ahead of the bridge's clock "
+                f"stamped {-age:.3f} s ahead of the bridge's clock "
                 f"(future_tolerance {self.cfg.future_tolerance} s)",
                 age,
             )
@@ -109,8 +107,7 @@ class Admission:
         if not restart and self.last_stamp is not None and stamp_ns <= self.last_stamp:
             return self._refuse(
                 "not_advancing",
-                f"stamp does not advance: {stamp_ns / NS:.6f} s <= the last admitted "
-                f"{self.last_stamp / NS:.6f} s",
+                f"stamp {stamp_ns / NS:.6f} s <= the last admitted {self.last_stamp / NS:.6f} s",
                 age,
             )
         self.last_stamp, self.last_admit, self.run = stamp_ns, steady, 0

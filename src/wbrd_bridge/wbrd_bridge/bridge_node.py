@@ -293,7 +293,7 @@ class Bridge(LifecycleNode):
     def _count_refusal(self, kind: str, why: str, n: int = 1) -> None:
         self.refused += n
         self.refusals[kind] = self.refusals.get(kind, 0) + n
-        self.recent_refused.add(time.monotonic(), kind, n, why)
+        self.recent_refused.add(time.monotonic(), kind, n, f"{kind}: {why}")
 
     def _refuse(self, kind: str, why: str) -> None:
         """A refused actuation: counted by kind, logged (throttled), the safe frame sent."""
