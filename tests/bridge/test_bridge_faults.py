@@ -157,8 +157,19 @@ def test_a_port_that_cannot_be_opened_exits_non_zero(domain, tmp_path):
 def test_one_way_corruption_is_a_fault_then_recovers(rig):
     # refused contract breaks first: both pumps off while driving -> the safe frame
     n = len(rig.applied)
-    rig.publish([0, 40, 0, 0, 0], (0, 0))
-    rig.wait(lambda: "both pumps off while driving" in rig.bridge.log(), 5, "the refusal")
+    last = [0.0]
+
+    def refused():
+        # again every 0.1 s: the first one can reach the bridge stale (> max_actuation_age)
+        # while the endpoints still match on a loaded box (QEMU: 0.35 s once), refused as that
+        if "both pumps off while driving" in rig.bridge.log():
+            return True
+        if time.monotonic() - last[0] >= 0.1:
+            last[0] = time.monotonic()
+            rig.publish([0, 40, 0, 0, 0], (0, 0))
+        return False
+
+    rig.wait(refused, 10, "the refusal")
     rig.run(0.2)
     assert not rig.moving_since(n)
     assert [a for a in rig.applied[n:] if "seq" in a][-1]["pumps"] == [1, 1]  # the safe frame

@@ -150,6 +150,7 @@ class Bridge(LifecycleNode):
         self.frames_sent = self.refused = self.faults = self.recoveries = 0
         self.clipped = self.superseded = 0
         self.refusals: Dict[str, int] = {}  # kind -> count since start
+        self._refusal_logged: Dict[str, float] = {}  # kind -> steady time of its last log line
         self.admission = Admission(
             AdmissionConfig(p.max_actuation_age, p.future_tolerance, p.stream_gap, p.refusal_run)
         )
@@ -296,11 +297,13 @@ class Bridge(LifecycleNode):
         self.recent_refused.add(time.monotonic(), kind, n, f"{kind}: {why}")
 
     def _refuse(self, kind: str, why: str) -> None:
-        """A refused actuation: counted by kind, logged (throttled), the safe frame sent."""
+        """A refused actuation: counted by kind, logged (at most once a second per kind, so
+        a backlog of stale ones cannot hide another kind), the safe frame sent."""
         self._count_refusal(kind, why)
-        self.get_logger().error(
-            f"refused actuation ({kind}: {why}): sending the safe frame", throttle_duration_sec=1.0
-        )
+        now = time.monotonic()
+        if now - self._refusal_logged.get(kind, -1e9) >= 1.0:
+            self._refusal_logged[kind] = now
+            self.get_logger().error(f"refused actuation ({kind}: {why}): sending the safe frame")
         self._send_safe()
 
     def _supersede(self, older) -> None:
@@ -338,6 +341,9 @@ class Bridge(LifecycleNode):
             return
         if self.fault is not None or self.estop:
             self.refused += 1
+            self.refusals["safe_state"] = (
+                self.refusals.get("safe_state", 0) + 1
+            )  # (not a warning: the fault is)
             self._send_safe()
             return
         verdict = self.admission.judge(act.stamp_ns, self.get_clock().now().nanoseconds, time.monotonic())
