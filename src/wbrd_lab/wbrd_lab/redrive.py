@@ -164,7 +164,9 @@ def redrive(
     bag: Path, out: Path, params: Dict[str, Any], ns: str = "/wbrd", label: str = ""
 ) -> RedriveResult:
     """Re-drive ``bag`` into a new bag folder ``out`` (see the module docstring)."""
-    typed = from_mapping(params, f"controller parameters of {bag}")
+    # the arm step checked the live board (its link, e-stop, vacuum): the recorded run was armed
+    # where it started, so re-drive starts as the recording's auto_start did, without an arm
+    typed = from_mapping({**params, "require_arm": False}, f"controller parameters of {bag}")
     core = WbrdController(typed, RobotConfig.from_params(params))
     loop = ControllerLoop(core, auto_start=bool(typed.auto_start), exit_when_done=False)
     enc = _Encoders()
