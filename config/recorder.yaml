@@ -11,7 +11,7 @@
     topics: ""                   # regex on topic names to record; empty = all
     exclude: ""                  # regex on topic names not to record, e.g. "camera/" for small fixtures
     on_failure: stop             # stop | continue: does a disk-full/permission error stop the walk?
-    parameters_of: "wbrd_controller,wbrd_sim"   # nodes whose parameters go into the bag
+    parameters_of: "wbrd_controller,wbrd_sim,wbrd_bridge"   # nodes whose parameters go into the bag (those up)
 /**/wbrd_player:
   ros__parameters:
     bag: ""                      # bag folder to play (the graph script's --bag)
@@ -34,3 +34,5 @@
     port: 8765                   # ws://127.0.0.1:8765 in Foxglove ("Open connection" > Foxglove WebSocket)
     topics: ""                   # regex on topic names to serve; empty = all
     discovery_period: 1.0        # s
+    call_timeout: 1.0            # s per ROS call of an operator service (/wbrd/operator/estop, ...)
+    param_timeout: 0.5           # s per node's parameter services (Foxglove getParameters)

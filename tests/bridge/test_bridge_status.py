@@ -7,6 +7,7 @@ from wbrd_bridge.bridge_status import ERROR, OK, WARN, BridgeView, RecentEvents,
 from wbrd_bridge.protocol import (
     FrameDecoder,
     Telemetry,
+    encode_cap,
     encode_command,
     encode_telemetry,
     make_frame,
@@ -28,6 +29,8 @@ def test_malformed_telemetry_is_counted_by_kind_and_good_frames_still_decode():
         + make_frame(TELE[2:-3])  # ... one too few (17 bytes)
         + TELE
         + encode_command([0] * 5, (1, 1), 9, enable=False)  # a command frame echoed by the board
+        + TELE
+        + encode_cap(80)  # ... and a duty-cap frame
         + TELE[:10]
         + bytes([TELE[10] ^ 0x40])
         + TELE[11:]  # a plain CRC error
@@ -36,9 +39,9 @@ def test_malformed_telemetry_is_counted_by_kind_and_good_frames_still_decode():
     out = []
     for i in range(0, len(stream), 7):  # in chunks, as a serial port hands them over
         out += dec.feed(stream[i : i + 7])
-    assert [type(f).__name__ for f in out] == ["Telemetry"] * 5
+    assert [type(f).__name__ for f in out] == ["Telemetry"] * 6
     assert all(f == out[0] for f in out)
-    assert dec.malformed == {"unknown_type": 1, "wrong_length": 2, "echoed_command": 1}
+    assert dec.malformed == {"unknown_type": 1, "wrong_length": 2, "echoed_command": 2}
     assert dec.crc_errors == 3  # the two wrong lengths fail their type's CRC too, as the C decoder counts
 
 

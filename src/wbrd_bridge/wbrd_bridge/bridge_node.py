@@ -86,7 +86,9 @@ from .bridge_status import BridgeView, RecentEvents, bridge_status
 from .link_health import Backoff, HealthConfig, LinkHealth
 from .params import BridgeParams
 from .protocol import (
+    TYPE_CAP,
     TYPE_COMMAND,
+    TYPE_INFO_REQUEST,
     Boot,
     FrameDecoder,
     ProtocolError,
@@ -100,8 +102,9 @@ EXIT_PORT = 1
 
 
 def new_decoder() -> FrameDecoder:
-    """The bridge's telemetry decoder: a command frame from the board is an echo, counted."""
-    return FrameDecoder(unexpected={TYPE_COMMAND: "echoed_command"})
+    """The bridge's telemetry decoder: a PC -> board frame (command, duty cap, info request)
+    coming from the board is an echo, counted."""
+    return FrameDecoder(unexpected={t: "echoed_command" for t in (TYPE_COMMAND, TYPE_CAP, TYPE_INFO_REQUEST)})
 
 
 def cap_duty(duty, cap: int):

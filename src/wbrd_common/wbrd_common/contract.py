@@ -174,7 +174,14 @@ TOPICS: Dict[str, Topic] = {
             IMAGE,
             "optional vision overlay (markers, chain, angles)",
         ),
-        Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", QoSSpec(), "health"),
+        # health; the writers keep their last statuses for a late reader that asks for them
+        # (wbrd_ctl status answers at once), ordinary readers (the recorder, rqt) are volatile
+        Topic(
+            "/diagnostics",
+            "diagnostic_msgs/msg/DiagnosticArray",
+            QoSSpec("reliable", "transient_local", 5, reader_durability="volatile"),
+            "health",
+        ),
         Topic("/clock", "rosgraph_msgs/msg/Clock", CLOCK, "sim time from the twin"),
     )
 }
@@ -222,7 +229,7 @@ EXECUTABLES: Dict[str, Tuple[str, ...]] = {
     "wbrd_control": ("wbrd_controller",),
     "wbrd_sim": ("wbrd_sim",),
     "wbrd_vision": ("wbrd_camera",),
-    "wbrd_bridge": ("wbrd_bridge",),
+    "wbrd_bridge": ("wbrd_bridge", "wbrd_board_check"),
     "wbrd_bag": ("wbrd_recorder", "wbrd_player", "wbrd_foxglove"),
 }
 
