@@ -134,7 +134,9 @@ def test_diagnostics_say_what_happens_now_across_a_board_restart(rig):
 
 def test_the_bridge_clips_to_duty_cap(ros, domain, tmp_path):
     """``duty_cap`` 80: an actuation beyond it is clipped to it, sign kept (as the board clips
-    to its own cap), counted ``clipped``; within it, unchanged. Read from the board's frames."""
+    to its own cap), counted ``clipped``; within it, unchanged. Read from the board's frames.
+    The bridge also set the board's run-time cap to 80 (the duty-cap frame), which its
+    telemetry reports before any enabled frame is sent."""
     link = tmp_path / "tiva"
     board = _board(link)
     bridge = _bridge(domain, tmp_path, link, "duty_cap:=80")
@@ -153,6 +155,8 @@ def test_the_bridge_clips_to_duty_cap(ros, domain, tmp_path):
     try:
         wait_for(publish_until_applied, 30, lambda: ros.spin(0.05), f"the capped frames\n{bridge.log()}")
         d.wait(lambda lv, msg, v: int(v.get("clipped", 0)) >= 3, 5, "the clipped count")
+        assert board.board.cap_in_force == 80  # the board enforces it too
+        assert "the board reports duty cap 80 in force" in bridge.log(), bridge.log()
     finally:
         rc = bridge.stop()
         board.close()

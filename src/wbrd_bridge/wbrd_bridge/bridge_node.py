@@ -40,6 +40,10 @@ never replays an actuation: the next one the controller sends is the first to mo
 
 **Duty cap**: an admitted |duty| above ``duty_cap`` is clipped to it (counted ``clipped``),
 as the board clips to its own cap: the cap bounds what is driven, it does not stop a gait.
+Below 255 the bridge also sends it to the board as its run-time cap (the duty-cap frame,
+``protocol.encode_cap``) at activation, after every boot frame and re-open, and every
+``keepalive_period`` until the telemetry reports it in force; until then an enabled
+actuation is refused (``cap_pending``: the safe frame), so the board enforces the cap too.
 
 If no actuation arrives for ``command_timeout`` the bridge
 sends the safe frame and repeats it every ``keepalive_period`` while idle, so the board's
@@ -77,7 +81,7 @@ from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 from std_srvs.srv import Trigger
 
 from wbrd_common import ros as wros
-from wbrd_common.contract import N_JOINTS
+from wbrd_common.contract import DUTY_MAX, N_JOINTS
 from wbrd_interfaces.msg import BoardState
 
 from .actuation_cdr import ActuationFormatError, parse_actuation
@@ -93,7 +97,9 @@ from .protocol import (
     FrameDecoder,
     ProtocolError,
     Telemetry,
+    cap_in_force,
     check_duty,
+    encode_cap,
     encode_command,
     stop_frame,
 )
@@ -152,6 +158,8 @@ class Bridge(LifecycleNode):
         self.safe = True
         self.frames_sent = self.refused = self.faults = self.recoveries = 0
         self.clipped = self.superseded = 0
+        self.cap_in_force = p.duty_cap >= DUTY_MAX  # the board reports our cap (255: nothing to send)
+        self.last_cap_sent = -1e9
         self.refusals: Dict[str, int] = {}  # kind -> count since start
         self._refusal_logged: Dict[str, float] = {}  # kind -> steady time of its last log line
         self.admission = Admission(
@@ -208,6 +216,7 @@ class Bridge(LifecycleNode):
         self.active = True
         self.last_command = self.last_telemetry = time.monotonic()
         self._send_safe()  # the re-arm frame (enable = 0)
+        self._send_cap()
         return super().on_activate(state)
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
@@ -245,6 +254,19 @@ class Bridge(LifecycleNode):
         self.last_sent = time.monotonic()
         self.health.sent(seq)
         return True
+
+    def _send_cap(self, reset: bool = True) -> None:
+        """The run-time duty cap to the board (below 255 only); ``reset``: the board may not
+        have it (a boot frame, a re-open), so enabled actuations wait for its report."""
+        if self.cfg.duty_cap >= DUTY_MAX or self.port is None:
+            return
+        if reset:
+            self.cap_in_force = False
+        self.last_cap_sent = time.monotonic()
+        try:
+            self.port.write(encode_cap(self.cfg.duty_cap))
+        except (serial.SerialException, OSError) as exc:
+            self._link_fault(f"serial write failed: {exc}", io_error=True)
 
     def _send_safe(self) -> None:
         """The safe frame (PWM 0, pumps holding; also the board's re-arm frame), with the
@@ -353,6 +375,11 @@ class Bridge(LifecycleNode):
         if not verdict.admit:
             self._refuse(verdict.kind, verdict.reason)
             return
+        if act.enable and not self.cap_in_force:
+            self._refuse(
+                "cap_pending", f"the board does not report duty cap {self.cfg.duty_cap} in force yet"
+            )
+            return
         if verdict.restart and self.admission.restarts > 1:
             self.get_logger().info(f"actuation stream restarted (age {verdict.age:.3f} s)")
         try:
@@ -398,6 +425,10 @@ class Bridge(LifecycleNode):
             self._diagnostics()
         if not self.active or self.port is None:
             return
+        if not self.cap_in_force and now - self.last_cap_sent >= self.cfg.keepalive_period:
+            self._send_cap(reset=False)  # until the telemetry reports it in force
+        if self.port is None:
+            return
         if now - self.last_telemetry > self.cfg.telemetry_timeout and self.fault is None:
             self._link_fault(f"no telemetry from the board for {self.cfg.telemetry_timeout} s")
         elif not self.safe and now - self.last_command > self.cfg.command_timeout:
@@ -414,6 +445,7 @@ class Bridge(LifecycleNode):
         log = self.get_logger()
         (log.warning if boot.alarming else log.info)(f"board {boot.describe()}")
         self.board_boot = boot
+        self._send_cap()  # a reset board runs on its compiled cap again
 
     def _reopen(self, now: float) -> None:
         if self._open():
@@ -421,6 +453,7 @@ class Bridge(LifecycleNode):
             self.backoff.reset()
             self.last_telemetry = now
             self._send_safe()
+            self._send_cap()
         else:
             delay = self.backoff.next()
             self.next_reopen = now + delay
@@ -428,6 +461,16 @@ class Bridge(LifecycleNode):
 
     def _on_telemetry(self, t: Telemetry, now: float) -> None:
         self._publish_board_state(t)
+        if self.cfg.duty_cap < DUTY_MAX:
+            in_force = cap_in_force(t, self.cfg.duty_cap)
+            if in_force and not self.cap_in_force:
+                self.get_logger().info(f"the board reports duty cap {t.duty_cap} in force")
+            elif not in_force and self.cap_in_force:
+                self.get_logger().warning(
+                    f"the board reports duty cap {t.duty_cap}: sending {self.cfg.duty_cap} again"
+                )
+                self.last_cap_sent = -1e9
+            self.cap_in_force = in_force
         if self.reset_seq is not None and (t.seq - self.reset_seq) % 256 < 128:
             self.reset_seq = None  # the board has seen the reset frame
         if t.estop and not self.estop and self.reset_seq is None:
