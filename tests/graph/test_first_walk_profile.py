@@ -1,7 +1,9 @@
 """The first-walk profile in hil (`scripts/walk_twin.sh hil --profile first_walk`, the README's
 rehearsal of the first real walk): one cycle walks, every duty the board applied (its
-telemetry, `board/state` in the bag) is within the profile's cap of 100 counts, and the
-controller and the bridge ran with the profile's values (the parameters the recorder stored).
+telemetry, `board/state` in the bag) is within the profile's cap of 100 counts, the board
+reports that cap in force (the bridge's duty-cap frame: the board clips too) before it drives
+anything, and the controller and the bridge ran with the profile's values (the parameters
+the recorder stored).
 
 Measured 22 Dec 2026 (WBRD_BAGS=DIR bash scripts/walk_twin.sh hil --profile first_walk): exit 0,
 12.2 cm in the cycle, modes idle b switching a switching idle, RMS 0.0151 rad."""
@@ -49,4 +51,9 @@ def test_first_walk_profile_caps_every_applied_duty_and_walks_one_cycle(tmp_path
     states = [deserialize_message(m.data, BoardState) for m in read_messages(bag, ["/wbrd/board/state"])]
     duties = [abs(d) for s in states for d in s.duty]
     assert len(states) > 200 and max(duties) <= cap, max(duties)
+    # the board itself enforced the cap: every report once the bridge's cap frame was applied
+    # says 100 is in force, and none drove a duty while its cap was still the compiled 255
+    caps = [s.duty_cap for s in states]
+    assert caps[-1] == cap and set(caps) <= {cap, 255}, sorted(set(caps))
+    assert all(not any(s.duty) for s in states if s.duty_cap != cap)
     assert max(duties) >= 0.5 * cap  # the walk used the authority it had (not a trivially small duty)

@@ -505,6 +505,7 @@ class Bridge(LifecycleNode):
         msg.watchdog, msg.estop = bool(t.watchdog), bool(t.estop)
         msg.fault = bool(t.fault) or self.fault is not None
         msg.frame_errors, msg.rejected_frames = int(t.errors), int(t.rejected)
+        msg.duty_cap = int(t.duty_cap)
         self.state_pub.publish(msg)
 
     def _close(self) -> None:

@@ -128,7 +128,7 @@ TOPICS: Dict[str, Topic] = {
             "wbrd_interfaces/msg/BoardState",
             SENSOR,
             "what the board (or the twin standing in for it) applied and senses: duties, pumps, "
-            "vacuum kPa + sealed, watchdog / e-stop / fault, frame counters, last sequence",
+            "vacuum kPa + sealed, watchdog / e-stop / fault, frame counters, last sequence, duty cap in force",
         ),
         Topic(
             "estop",

@@ -24,6 +24,10 @@ float32 front_vacuum_kpa
 bool rear_sealed
 bool front_sealed
 
+# The largest |duty| the board drives now (counts): its run-time cap, which the bridge sets
+# from its duty_cap (config/profiles/first_walk.yaml: 100); 255 = full scale.
+uint8 duty_cap
+
 # Board-side safety state.
 bool watchdog        # no valid command in time: PWM off, pumps holding
 bool estop           # e-stop latched

@@ -199,6 +199,7 @@ class SimNode(Node):
         msg.rear_pump, msg.front_pump = (bool(p) for p in self.plant.pump_cmd)
         msg.rear_vacuum_kpa, msg.front_vacuum_kpa = (float(v) for v in self.plant.vacuum)
         msg.rear_sealed, msg.front_sealed = self.plant.sealed()
+        msg.duty_cap = contract.DUTY_MAX  # the twin as the board: full scale (the controller caps)
         self.pubs["board/state"].publish(msg)
 
     def _publish_diagnostics(self, t: float, level=DiagnosticStatus.OK, message="ok") -> None:
