@@ -19,7 +19,7 @@ import time
 import pytest
 from std_msgs.msg import String
 
-from graph_util import RosHarness, executable, next_domain, ros_env, start_graph, wait_for
+from graph_util import NO_DDS, ROOT, RosHarness, executable, next_domain, ros_env, start_graph, wait_for
 from wbrd_common import ros as wros
 
 pytestmark = pytest.mark.graph
@@ -177,3 +177,35 @@ def test_the_console_says_clearly_when_no_graph_runs():
     assert "no WBRD graph is running in namespace /wbrd on ROS_DOMAIN_ID=" in err
     rc, out, err = ctl(next_domain(), "estop")
     assert rc == 1 and "no WBRD graph" in err
+
+
+def test_the_readme_console_block_runs_as_typed(tmp_path):
+    """The README's "Operate a running graph" block, run by bash line by line as typed (only
+    its domain, 42, replaced by this test's, and a `wait` for the stopped graph appended)."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    (block,) = [b for b in re.findall(r"```bash\n(.*?)```", text, re.S) if "wbrd_ctl --domain 42" in b]
+    d = next_domain()
+    script = "set -e\n" + block.replace("--domain 42", f"--domain {d}") + "wait\n"
+    env = ros_env(NO_DDS)
+    env.pop("ROS_DOMAIN_ID")
+    env["WBRD_BAGS"] = str(tmp_path)
+    r = subprocess.run(
+        [
+            "bash",
+            "-c",
+            script.replace("--no-exit-when-done &", f"--no-exit-when-done --bag-dir {tmp_path} &"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
+    out = r.stdout
+    assert r.returncode == 0, out[-3000:] + r.stderr[-3000:]
+    assert "mode       idle (not armed)" in out and "wbrd_controller: duty_cap = 100" in out
+    assert "arm: /wbrd/wbrd_controller/arm ok" in out and "start: /wbrd/wbrd_controller/start_gait ok" in out
+    assert "estop: /wbrd/wbrd_bridge/estop ok" in out and "reset: /wbrd/wbrd_controller/reset ok" in out
+    assert len([line for line in out.splitlines() if line.startswith("mode ") and "| nodes" in line]) == 5

@@ -57,6 +57,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--timeout", type=float, default=1.5, help="s to find the graph / per service call (default 1.5)"
     )
+    p.add_argument(
+        "--wait",
+        type=float,
+        default=0.0,
+        help="s to wait for a graph that is still starting (default 0: only --timeout)",
+    )
     p.add_argument("--period", type=float, default=0.5, help="watch: s between lines (default 0.5)")
     p.add_argument("--count", type=int, default=0, help="watch: stop after N lines (default: until Ctrl-C)")
     p.add_argument("--all", action="store_true", help="params: every parameter, not only the key ones")
@@ -252,7 +258,7 @@ def run(args) -> int:
     _dds_env(domain)
     con = Console(domain, args.namespace)
     try:
-        nodes = con.find_graph(args.timeout)
+        nodes = con.find_graph(max(args.timeout, args.wait))
         if not nodes:
             msg = st.no_graph(domain, con.namespace)
             print(f"error: {msg}", file=sys.stderr)
