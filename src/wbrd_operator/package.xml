@@ -13,6 +13,7 @@
   <exec_depend>wbrd_interfaces</exec_depend>
   <exec_depend>wbrd_common</exec_depend>
   <exec_depend>wbrd_launch</exec_depend>
+  <exec_depend>wbrd_bridge</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

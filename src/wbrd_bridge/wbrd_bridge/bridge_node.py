@@ -442,8 +442,13 @@ class Bridge(LifecycleNode):
     def _on_boot(self, boot: Boot) -> None:
         """The board's boot frame (at its power-on and on every re-arm): log why it last
         reset; a watchdog, fault, brown-out or clock fault is a warning."""
-        log = self.get_logger()
-        (log.warning if boot.alarming else log.info)(f"board {boot.describe()}")
+        # two call sites: rclpy refuses one log call site whose severity changes between calls
+        # ("Logger severity cannot be changed between calls": the bridge exited 1 at the first
+        # alarming boot after an ordinary one, e.g. a watchdog reset mid-walk)
+        if boot.alarming:
+            self.get_logger().warning(f"board {boot.describe()}")
+        else:
+            self.get_logger().info(f"board {boot.describe()}")
         self.board_boot = boot
         self._send_cap()  # a reset board runs on its compiled cap again
 
@@ -506,6 +511,8 @@ class Bridge(LifecycleNode):
         msg.fault = bool(t.fault) or self.fault is not None
         msg.frame_errors, msg.rejected_frames = int(t.errors), int(t.rejected)
         msg.duty_cap = int(t.duty_cap)
+        msg.vacuum_saturated = bool(t.saturated)
+        msg.reset_cause = int(self.board_boot.cause) if self.board_boot is not None else 0
         self.state_pub.publish(msg)
 
     def _close(self) -> None:

@@ -75,6 +75,7 @@ class ControllerNode(Node):
         self.sealed = None  # (rear, front) from board/state; None until the first report
         self.board_alarm = ""  # the board reports watchdog / e-stop / fault
         self.board_estop = False
+        self._alarms_seen: set = set()  # board alarms reported since the last measurement
         self.board_state_steady: Optional[float] = None  # monotonic time of the last board/state
         self._arm_refusal = ""  # auto-arm: the last refusal logged
         self._last_actuation = None
@@ -109,6 +110,9 @@ class ControllerNode(Node):
         self.sealed = (bool(msg.rear_sealed), bool(msg.front_sealed))
         flags = [n for n, v in (("watchdog", msg.watchdog), ("e-stop", msg.estop), ("fault", msg.fault)) if v]
         self.board_alarm = ", ".join(flags)
+        # an alarm between two measurements counts at the next one even if it is gone by then
+        # (a board that reset re-arms within ~0.1 s: its watchdog flag lasted one report)
+        self._alarms_seen.update(flags)
         self.board_estop = bool(msg.estop)
         self.board_state_steady = time.monotonic()
 
@@ -120,11 +124,13 @@ class ControllerNode(Node):
             self.get_logger().error(f"bad joint_states: {exc}; treated as invalid")
             y = np.full(contract.N_JOINTS, np.nan)
         stamp = msg.header.stamp  # the actuation answers THIS stamp (contract)
+        alarm = ", ".join(sorted(self._alarms_seen)) if self._alarms_seen else self.board_alarm
+        self._alarms_seen = set()
         tick = self.loop.tick(
             wros.stamp_to_sec(stamp),
             y,
             self.sealed,
-            self.board_alarm,
+            alarm,
             steady=time.monotonic(),
             clock=lambda: wros.stamp_to_sec(self.get_clock().now().to_msg()),
         )

@@ -28,6 +28,13 @@ bool front_sealed
 # from its duty_cap (config/profiles/first_walk.yaml: 100); 255 = full scale.
 uint8 duty_cap
 
+# A vacuum sensor reads at its rail (reported, not a fault: wiring, divider, a sensor gone).
+bool vacuum_saturated
+
+# Why the board last reset (its boot frame: bit 0 power-on, 1 external pin, 2 brown-out,
+# 3 watchdog, 4 software, 5 fault, 6 other, 7 unknown; 0 = no boot frame seen yet).
+uint8 reset_cause
+
 # Board-side safety state.
 bool watchdog        # no valid command in time: PWM off, pumps holding
 bool estop           # e-stop latched

@@ -37,6 +37,14 @@ from wbrd_common.operator import OPERATIONS
 
 from . import status as st
 
+
+def reset_text(cause: int) -> str:
+    """The board's reset-cause bits in words (``wbrd_bridge.protocol.RESET_NAMES``)."""
+    from wbrd_bridge.protocol import RESET_NAMES
+
+    return ", ".join(name for bit, name in RESET_NAMES.items() if cause & bit)
+
+
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 COMMANDS = ("status", "watch", *OPERATIONS, "params")
 
@@ -134,6 +142,9 @@ class Console:
             fault=bool(m.fault),
             frame_errors=int(m.frame_errors),
             rejected=int(m.rejected_frames),
+            duty_cap=int(m.duty_cap),
+            vacuum_saturated=bool(m.vacuum_saturated),
+            reset_cause=reset_text(int(m.reset_cause)),
         )
 
     def _on_diag(self, msg) -> None:

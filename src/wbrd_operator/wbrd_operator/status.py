@@ -59,6 +59,9 @@ class Board:
     fault: bool
     frame_errors: int
     rejected: int
+    duty_cap: int = 255
+    vacuum_saturated: bool = False
+    reset_cause: str = ""  # the board's last reset, in words ("" = none reported)
     age: Optional[float] = None  # s since it was received
 
 
@@ -201,6 +204,9 @@ def as_dict(s: Snapshot) -> Dict[str, Any]:
             "fault": b.fault,
             "frame_errors": b.frame_errors,
             "rejected": b.rejected,
+            "duty_cap": b.duty_cap,
+            "vacuum_saturated": b.vacuum_saturated,
+            "reset_cause": b.reset_cause,
         },
         "diagnostics": {n: {"level": d.level_name, "message": d.message} for n, d in s.diagnostics.items()},
     }
