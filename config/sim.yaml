@@ -72,6 +72,8 @@
       link: ""                   # "" = sim mode (actuation topic); a path = HIL: serve the board protocol on a pty linked there
       watchdog: 0.25             # s, the twin's board watchdog (the TIVA firmware's)
       telemetry_rate: 10.0       # Hz, the twin's board: unsolicited telemetry
+      board: ""                  # "" = the twin's board (Python core); qemu | tm4c-emu | /dev/ttyACM0: the firmware board behind a tap
+      firmware: ""               # board qemu / tm4c-emu: the ELF (empty: firmware/build/lm3s6965|tm4c1294/wbrd_fw.elf)
     # ---------------------------------------------------------------- unmodelled dynamics
     errors:
       mass_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]     # plant link masses = robot.link_masses * this

@@ -8,7 +8,8 @@ node table, the namespace, the parameter-file order and the scenario lookup have
 A *graph mode* (run kind) is what the graph stands for: ``sim`` (the pybullet twin stands in
 for the robot and the camera), ``hw`` (the real robot through the bridge), ``hil`` (the hw
 graph with the twin behind the serial link as robot + board: ``wbrd_sim`` serves the board
-protocol on a pty at ``--port`` and the bridge drives it) or ``replay`` (a recorded bag
+protocol on a pty at ``--port`` and the bridge drives it; with ``--board`` the board is the
+firmware, in QEMU, under the TM4C1294 emulator or a LaunchPad, and the twin taps the link) or ``replay`` (a recorded bag
 played back). It is not the controller's supervisor mode (``contract.MODES``).
 
 Each node runs as::
@@ -50,6 +51,7 @@ class GraphOptions:
     realtime: bool = False  # sim: real_time_factor 1
     exit_when_done: bool = True  # sim: the controller exits 0 after its cycles
     port: Optional[str] = None  # hw: the TIVA board's serial port
+    board: Optional[str] = None  # hil: the firmware board (qemu | tm4c-emu | a serial device)
     video_device: Optional[str] = None  # hw: V4L2 camera
     start: bool = False  # hw: start the gait on the first valid measurement
     bag: Optional[str] = None  # replay: bag folder
@@ -216,6 +218,7 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                     "wbrd_sim",
                     lambda o: (
                         ["measurement:=image", f"hil.link:={o.port}"]
+                        + _str("hil.board", o.board)
                         + (["real_time_factor:=1.0"] if o.realtime else [])
                         + _opt("scenario", o.scenario)
                     ),

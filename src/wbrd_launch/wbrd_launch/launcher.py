@@ -64,6 +64,9 @@ options:
   --port DEV                  hw: serial port of the TIVA board (required in hw mode, but not
                               checked by --dry-run: config/bridge.yaml's port is printed then);
                               hil: where the twin links its pty (default: a fresh /tmp path)
+  --board qemu|tm4c-emu|DEV   hil: the board is the firmware (QEMU lm3s6965evb image, the TM4C1294
+                              image under wbrd_tiva_emu, or a LaunchPad's serial port) and the
+                              twin the plant, applying what the board reports it applied
   --video-device DEV          hw: V4L2 camera (default: config/vision.yaml)
   --start                     hw, hil: arm and start the gait at the first measurement where the
                               arm preconditions hold (otherwise: wbrd_ctl arm, then wbrd_ctl start)
@@ -128,6 +131,7 @@ _VALUED = (
     "--measurement",
     "--port",
     "--video-device",
+    "--board",
     "--bag",
     "--rate",
     "--params",
@@ -218,6 +222,12 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
             raise UsageError("hw mode needs --port DEV (the TIVA board's serial port)")
         if not os.path.exists(port):
             raise UsageError(f"serial port '{port}' does not exist")
+    board = val.get("--board")
+    if board is not None:
+        if mode != "hil":
+            raise UsageError("--board is a hil option")
+        if board not in ("qemu", "tm4c-emu") and not os.path.exists(board):
+            raise UsageError(f"--board must be qemu, tm4c-emu or a serial port ('{board}' does not exist)")
     if mode == "hil" and not port:
         port = os.path.join(tempfile.gettempdir(), f"wbrd_hil.{os.getpid()}.tiva")
     if mode == "replay":
@@ -251,6 +261,7 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
         exit_when_done="--no-exit-when-done" not in flags,
         port=port,
         video_device=val.get("--video-device"),
+        board=board,
         start="--start" in flags,
         bag=_abs(bag),
         rate=float(rate) if rate else None,

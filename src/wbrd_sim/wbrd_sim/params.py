@@ -188,6 +188,12 @@ class HilParams:
     )
     watchdog: float = param("the twin's board watchdog (as the TIVA firmware's)", "s", gt=0.0, le=5.0)
     telemetry_rate: float = param("the twin's board: unsolicited telemetry rate", "Hz", gt=0.0, le=1000.0)
+    board: str = param(
+        "empty: the twin is the board (the Python board core); qemu | tm4c-emu | a serial "
+        "device: the firmware is the board, the twin a transparent tap between the link and it "
+        "(wbrd_sim.board_tap)"
+    )
+    firmware: str = param("hil.board qemu / tm4c-emu: the ELF it runs (empty: firmware/build/<target>/)")
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,9 @@ at ``hil.link``, does not subscribe ``actuation`` nor publish ``board/state`` (t
 publishes it from the board's telemetry), and in step 2 waits for the first enabled
 command frame the board accepts after measurement k was published; step 3 applies what
 the board drives (duties and pumps after its watchdog / e-stop rules) and hands the
-board the plant's cup vacuum as its sensor reading.
+board the plant's cup vacuum as its sensor reading. With ``hil.board`` set (``qemu``,
+``tm4c-emu``, a serial device) the board is the firmware and the twin a transparent tap on
+the link (``wbrd_sim.board_tap``): the same wait, on the board's own telemetry.
 
 Single thread: every callback runs inside ``spin_once`` between the loop's steps, so the
 node cannot deadlock; a silent controller costs ``command_timeout`` per tick, never a hang.
@@ -36,7 +38,7 @@ the node exit after that many ticks (benchmarks, tests).
 from __future__ import annotations
 
 import time
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple, Union
 
 import numpy as np
 import rclpy
@@ -55,6 +57,7 @@ from .measure import camera_noise_rad, joint_noise_rad, render_frame
 from .params import SimParams, merge, resolve_scenario
 from .plant import Plant
 from .renderer import Renderer
+from .board_tap import BoardTap, FirmwareBoard
 from .twin_board import TwinBoard
 
 NODE = "wbrd_sim"
@@ -93,8 +96,11 @@ class SimNode(Node):
         if self.scenario:
             params = merge(params, cfg.load_param_file(resolve_scenario(self.scenario), NODE))
         self._configure(params)
-        self.board: Optional[TwinBoard] = None
-        if self.link:
+        self.board: Optional[Union[TwinBoard, BoardTap]] = None
+        if self.link and typed.hil.board:  # the firmware is the board, the twin taps the link
+            self.board = BoardTap(self.link, FirmwareBoard(typed.hil.board, typed.hil.firmware))
+            self.get_logger().info(f"HIL: board {self.board.board.describe()}, tapped at {self.link}")
+        elif self.link:
             self.board = TwinBoard(
                 self.link,
                 typed.hil.watchdog,
