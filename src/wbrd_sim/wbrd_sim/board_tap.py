@@ -52,7 +52,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from wbrd_bridge.protocol import Boot, Command, FrameDecoder, Telemetry
+from wbrd_bridge.protocol import Boot, Command, FrameDecoder, Info, Telemetry, info_request
 from wbrd_bridge.pty_board import AppliedFrame
 from wbrd_common.param_files import config_dir
 
@@ -176,7 +176,7 @@ class FirmwareBoard:
                 os.close(self.fd)
             except OSError:
                 pass
-            self.fd = None  # type: ignore[assignment]
+            self.fd = None
         if self._qmp is not None:
             self._qmp.close()
             self._qmp = None
@@ -201,7 +201,9 @@ class BoardTap:
     """A pty at ``link`` for the bridge, bytes copied both ways to ``board``'s port, both
     directions decoded (see the module docstring). A thread serves it."""
 
-    def __init__(self, link: str, board: FirmwareBoard, on_report: Optional[Callable[[Telemetry], None]] = None):
+    def __init__(
+        self, link: str, board: FirmwareBoard, on_report: Optional[Callable[[Telemetry], None]] = None
+    ):
         self.board = board
         self.on_report = on_report
         self.master, self.slave = os.openpty()
@@ -211,11 +213,11 @@ class BoardTap:
         self.link = link
         if os.path.islink(link) or os.path.exists(link):
             os.unlink(link)
-        os.symlink(self.path, link)
         self.cond = threading.Condition()
         self.applied: List[AppliedFrame] = []
         self.reports: List[BoardReport] = []
         self.boots: List[Tuple[float, Boot]] = []
+        self.infos: List[Info] = []  # the board's answers to info requests (what it runs)
         self.bytes_pc = self.bytes_board = 0
         self._cmds, self._tele = FrameDecoder(), FrameDecoder()
         self._delivered: Dict[int, Command] = {}
@@ -226,6 +228,24 @@ class BoardTap:
         self._thread = threading.Thread(target=self._loop, name="board_tap", daemon=True)
         self._thread.start()
         board.resume()
+        # The bridge's port appears once the board answers: QEMU reads its pty only after its
+        # chardev has polled the pty connected (about 1 s after start, measured: the first
+        # re-arm frame was applied 0.98 s after it was sent), and frames the bridge sent before
+        # were lost (5 re-arm frames, a "sequence stuck" link fault). The probe is the info
+        # request, which changes nothing on the board, sent once the board has talked (its UART
+        # is up: bytes sent to a booting chip are corrupt frames on its counter).
+        deadline = time.monotonic() + OPEN_TIMEOUT_S
+        with self.cond:
+            while not self.infos:
+                if time.monotonic() > deadline:
+                    self.close()
+                    raise RuntimeError(
+                        f"board {board.spec}: no answer to an info request in {OPEN_TIMEOUT_S} s"
+                    )
+                if self.reports or self.boots:
+                    self._write(board.fd, info_request())
+                self.cond.wait(0.1)
+        os.symlink(self.path, link)
 
     # ------------------------------------------------------------ the copy loop
     def _loop(self) -> None:
@@ -284,6 +304,8 @@ class BoardTap:
                     self._prev = (0, True)  # a reset board: power-on state, seq 0
                 elif isinstance(f, Telemetry):
                     self._report(wall, f)
+                elif isinstance(f, Info):
+                    self.infos.append(f)
             self.cond.notify_all()
         if self.on_report is not None and self._last is not None:
             self.on_report(self._last)
@@ -369,4 +391,3 @@ class BoardTap:
             except OSError:
                 pass
         self.board.close()
-

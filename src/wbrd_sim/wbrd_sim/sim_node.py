@@ -53,11 +53,11 @@ from wbrd_common import contract
 from wbrd_common import ros as wros
 from wbrd_interfaces.msg import BoardState
 
+from .board_tap import BoardTap, FirmwareBoard
 from .measure import camera_noise_rad, joint_noise_rad, render_frame
 from .params import SimParams, merge, resolve_scenario
 from .plant import Plant
 from .renderer import Renderer
-from .board_tap import BoardTap, FirmwareBoard
 from .twin_board import TwinBoard
 
 NODE = "wbrd_sim"
@@ -99,7 +99,10 @@ class SimNode(Node):
         self.board: Optional[Union[TwinBoard, BoardTap]] = None
         if self.link and typed.hil.board:  # the firmware is the board, the twin taps the link
             self.board = BoardTap(self.link, FirmwareBoard(typed.hil.board, typed.hil.firmware))
-            self.get_logger().info(f"HIL: board {self.board.board.describe()}, tapped at {self.link}")
+            self.get_logger().info(
+                f"HIL: board {self.board.board.describe()} ({self.board.infos[0].describe()}), "
+                f"tapped at {self.link}"
+            )
         elif self.link:
             self.board = TwinBoard(
                 self.link,
