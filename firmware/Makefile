@@ -4,6 +4,9 @@
 #   make qemu       build/lm3s6965/wbrd_fw.elf (QEMU lm3s6965evb)
 #   make qemu-test  the conformance suite and the bridge's fault tests, each against the Python
 #                   board core and the firmware in QEMU (tests/firmware, tests/bridge/test_bridge_faults.py)
+#   HIL=1           (with qemu / tm4c1294) a HIL build: it accepts the HIL sensor frame (a twin's
+#                   cup vacuum and e-stop loop; protocol.py), reports it in telemetry status bit 7,
+#                   into build/lm3s6965-hil/, build/tm4c1294-hil/. Without it the frame is refused.
 #   make flash      lm4flash the TM4C1294 image onto an EK-TM4C1294XL (FLASH_DRY_RUN=1: print the command)
 # The board constants come from config/bridge.yaml (section wbrd_board): tools/gen_config.py
 # writes them into $(BUILD)/wbrd_config.h, never committed, with the build identity the info
@@ -16,6 +19,8 @@ BUILD_ID ?= $(shell git -C $(ROOT) describe --always --dirty 2>/dev/null || echo
 CORE_SRC := core/crc16.c core/frame.c core/board.c core/estop.c core/vacuum_model.c
 APP_SRC := core/app.c port/cortexm/startup.c port/cortexm/main.c port/cortexm/uart0.c port/cortexm/systick.c \
   port/cortexm/hal_cortexm.c port/cortexm/wdt0.c port/cortexm/reset_note.c
+HIL_DEF := $(if $(filter 1,$(HIL)),-DWBRD_HIL)
+HIL_DIR := $(if $(filter 1,$(HIL)),-hil)
 WARN := -std=c11 -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion
 
 CROSS := arm-none-eabi-
@@ -43,11 +48,11 @@ test: $(BUILD)/host/test_core $(BUILD)/host/wbrd_decode
 	$(BUILD)/host/test_core test/golden_frames.txt
 
 # ---------------------------------------------------------------- TM4C1294
-TM4C := $(BUILD)/tm4c1294
+TM4C := $(BUILD)/tm4c1294$(HIL_DIR)
 TM4C_SRC := $(CORE_SRC) $(APP_SRC) port/tm4c1294/hal_tm4c1294.c
 $(TM4C)/wbrd_fw.elf: $(TM4C_SRC) core/*.h port/cortexm/*.h port/tm4c1294/*.h port/tm4c1294/tm4c1294.ld port/cortexm/sections.ld \
   $(CONFIG) | $(TM4C)
-	$(CROSS)gcc $(ARM_COMMON) $(M4F) -Iport/tm4c1294 -Wl,--gc-sections -Wl,-Map,$(TM4C)/wbrd_fw.map \
+	$(CROSS)gcc $(ARM_COMMON) $(M4F) $(HIL_DEF) -Iport/tm4c1294 -Wl,--gc-sections -Wl,-Map,$(TM4C)/wbrd_fw.map \
 	  -Lport/cortexm -T port/tm4c1294/tm4c1294.ld -o $@ $(TM4C_SRC) -lgcc
 tm4c1294: $(TM4C)/wbrd_fw.elf
 	$(CROSS)objcopy -O binary $< $(TM4C)/wbrd_fw.bin
@@ -55,12 +60,12 @@ tm4c1294: $(TM4C)/wbrd_fw.elf
 	@awk 'NR == 2 { t = $$1 + $$2; printf "text + data = %d bytes (limit 32768)\n", t; if (t >= 32768) exit 1 }' $(TM4C)/size.txt
 
 # ---------------------------------------------------------------- QEMU lm3s6965evb
-LM3S := $(BUILD)/lm3s6965
+LM3S := $(BUILD)/lm3s6965$(HIL_DIR)
 LM3S_SRC := $(CORE_SRC) $(APP_SRC) port/lm3s6965/hal_lm3s6965.c
 # WBRD_TEST_HOOKS: the test frame (fault and hang injection) exists in this QEMU image only.
 $(LM3S)/wbrd_fw.elf: $(LM3S_SRC) core/*.h port/cortexm/*.h port/lm3s6965/lm3s6965.ld port/cortexm/sections.ld \
   $(CONFIG) | $(LM3S)
-	$(CROSS)gcc $(ARM_COMMON) $(M3) -DWBRD_TEST_HOOKS -Wl,--gc-sections -Lport/cortexm -T port/lm3s6965/lm3s6965.ld -o $@ $(LM3S_SRC) -lgcc
+	$(CROSS)gcc $(ARM_COMMON) $(M3) $(HIL_DEF) -DWBRD_TEST_HOOKS -Wl,--gc-sections -Lport/cortexm -T port/lm3s6965/lm3s6965.ld -o $@ $(LM3S_SRC) -lgcc
 	$(CROSS)size $@
 qemu: $(LM3S)/wbrd_fw.elf
 qemu-test: qemu $(BUILD)/host/wbrd_decode

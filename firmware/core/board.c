@@ -11,6 +11,11 @@ void wbrd_board_default_config(wbrd_board_config_t *cfg)
     cfg->seal_on_q8 = (uint16_t)WBRD_SEAL_ON_Q8;
     cfg->seal_off_q8 = (uint16_t)WBRD_SEAL_OFF_Q8;
     cfg->duty_cap = (uint8_t)WBRD_DUTY_CAP;
+#ifdef WBRD_HIL
+    cfg->hil = true;
+#else
+    cfg->hil = false;
+#endif
 }
 
 static int16_t capped(int16_t u, uint8_t cap)
@@ -46,13 +51,14 @@ void wbrd_board_tick(wbrd_board_t *b, uint32_t now_ms, const uint16_t vacuum_q8[
 {
     b->now_ms = now_ms;
     for (int i = 0; i < 2; i++) {
-        b->vacuum_q8[i] = vacuum_q8[i];
-        if (vacuum_q8[i] >= b->cfg.seal_on_q8)
+        uint16_t v = b->hil_active ? b->hil_vacuum_q8[i] : vacuum_q8[i];
+        b->vacuum_q8[i] = v;
+        if (v >= b->cfg.seal_on_q8)
             b->sealed[i] = true;
-        else if (vacuum_q8[i] <= b->cfg.seal_off_q8)
+        else if (v <= b->cfg.seal_off_q8)
             b->sealed[i] = false;
     }
-    if (b->estop_input)
+    if (b->estop_input || b->hil_estop)
         b->estop = true;
     if (!b->watchdog && now_ms - b->last_valid_ms >= b->cfg.watchdog_ms)
         b->watchdog = true;
@@ -86,10 +92,21 @@ bool wbrd_board_handle(wbrd_board_t *b, const wbrd_command_t *c)
     b->seq = c->seq;
     b->cmd = *c;
     b->last_valid_ms = b->now_ms;
-    if (c->estop_reset && !c->estop && !b->estop_input)
+    if (c->estop_reset && !c->estop && !b->estop_input && !b->hil_estop)
         b->estop = false;
     b->accepted++;
     drive(b);
+    return true;
+}
+
+bool wbrd_board_hil_sensor(wbrd_board_t *b, const wbrd_hil_sensor_t *h)
+{
+    if (!b->cfg.hil || h->reserved)
+        return refuse(b);
+    b->hil_active = true;
+    for (int i = 0; i < 2; i++)
+        b->hil_vacuum_q8[i] = (uint16_t)(h->vacuum_kpa[i] << 8);
+    b->hil_estop = h->estop_open;
     return true;
 }
 
@@ -132,6 +149,7 @@ void wbrd_board_telemetry(wbrd_board_t *b, wbrd_telemetry_t *t)
     t->fault = b->fault;
     t->frame_error = b->dec.crc_errors != b->errors_seen;
     t->saturated = b->saturated_input;
+    t->hil = b->cfg.hil;
     t->errors = (uint8_t)b->dec.crc_errors;
     t->rejected = b->rejected;
     t->duty_cap = wbrd_board_cap_in_force(b);
@@ -170,6 +188,12 @@ size_t wbrd_board_rx(wbrd_board_t *b, uint8_t byte, uint8_t out[WBRD_REPLY_MAX],
     }
     if (f.type == WBRD_TYPE_CAP) {
         wbrd_board_set_cap(b, f.u.cap);
+        wbrd_board_telemetry_frame(b, out);
+        return WBRD_TELEMETRY_LEN;
+    }
+    if (f.type == WBRD_TYPE_HIL_SENSOR) { /* accepted: no answer; refused: telemetry (rejected + 1) */
+        if (wbrd_board_hil_sensor(b, &f.u.hil))
+            return 0;
         wbrd_board_telemetry_frame(b, out);
         return WBRD_TELEMETRY_LEN;
     }

@@ -20,6 +20,7 @@ typedef struct {
     uint16_t seal_on_q8;   /* sealed at >= this vacuum, kPa * 256 (default 40 kPa) */
     uint16_t seal_off_q8;  /* unsealed at <= this (default 25 kPa) */
     uint8_t duty_cap;      /* compiled cap: |duty| driven at most (clipped above; default 255) */
+    bool hil;              /* a HIL build (WBRD_HIL, make HIL=1): accepts HIL sensor frames */
 } wbrd_board_config_t;
 
 typedef struct {
@@ -40,11 +41,16 @@ typedef struct {
     uint8_t cap;                   /* run-time cap (the PC's cap frame); reset: cfg.duty_cap */
     uint32_t errors_seen;          /* decoder.crc_errors at the last telemetry */
     uint32_t accepted;             /* frames accepted (for tests) */
+    bool hil_active;               /* a HIL sensor frame was accepted: its readings replace the inputs' */
+    uint16_t hil_vacuum_q8[2];     /* its vacuum, kPa * 256 */
+    bool hil_estop;                /* its e-stop loop bit */
 } wbrd_board_t;
 
 /* The constants of config/bridge.yaml (section wbrd_board, via the generated wbrd_config.h). */
 void wbrd_board_default_config(wbrd_board_config_t *cfg);
 void wbrd_board_init(wbrd_board_t *b, const wbrd_board_config_t *cfg);
+/* One HIL sensor frame -> accepted? (HIL builds only, no reserved bit; else refused, counted.) */
+bool wbrd_board_hil_sensor(wbrd_board_t *b, const wbrd_hil_sensor_t *h);
 /* Advance to now_ms with the current vacuum reading (kPa * 256 per cup): hysteresis,
  * inputs, watchdog. Call every 1 ms. */
 void wbrd_board_tick(wbrd_board_t *b, uint32_t now_ms, const uint16_t vacuum_q8[2]);

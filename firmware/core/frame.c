@@ -21,6 +21,7 @@ static uint8_t frame_len(uint8_t type)
     case WBRD_TYPE_COMMAND: return WBRD_COMMAND_LEN;
     case WBRD_TYPE_CAP: return WBRD_CAP_LEN;
     case WBRD_TYPE_INFO_REQUEST: return WBRD_INFO_REQUEST_LEN;
+    case WBRD_TYPE_HIL_SENSOR: return WBRD_HIL_SENSOR_LEN;
     case WBRD_TYPE_TELEMETRY: return WBRD_TELEMETRY_LEN;
     case WBRD_TYPE_BOOT: return WBRD_BOOT_LEN;
     case WBRD_TYPE_INFO: return WBRD_INFO_LEN;
@@ -67,6 +68,11 @@ static void decode_body(const uint8_t *b, wbrd_frame_t *f)
         f->u.cap = b[1];
     } else if (b[0] == WBRD_TYPE_INFO_REQUEST) {
         f->u.reserved = b[1];
+    } else if (b[0] == WBRD_TYPE_HIL_SENSOR) {
+        f->u.hil.vacuum_kpa[0] = b[1];
+        f->u.hil.vacuum_kpa[1] = b[2];
+        f->u.hil.estop_open = b[3] & WBRD_HIL_ESTOP_OPEN;
+        f->u.hil.reserved = b[3] & (uint8_t)~WBRD_HIL_ESTOP_OPEN;
     } else if (b[0] == WBRD_TYPE_INFO) {
         f->u.info.protocol = b[1];
         f->u.info.compiled_cap = b[2];
@@ -94,6 +100,7 @@ static void decode_body(const uint8_t *b, wbrd_frame_t *f)
         t->fault = s & 16u;
         t->frame_error = s & 32u;
         t->saturated = s & 64u;
+        t->hil = s & 128u;
         t->vacuum_kpa[0] = b[10];
         t->vacuum_kpa[1] = b[11];
         t->errors = b[12];
@@ -165,7 +172,7 @@ void wbrd_encode_telemetry(const wbrd_telemetry_t *t, uint8_t out[WBRD_TELEMETRY
     duty_bytes(t->duty, out + 4);
     out[10] = t->pumps & 3u;
     out[11] = (uint8_t)(t->sealed[0] | t->sealed[1] << 1 | t->watchdog << 2 | t->estop << 3 | t->fault << 4
-                        | t->frame_error << 5 | t->saturated << 6);
+                        | t->frame_error << 5 | t->saturated << 6 | t->hil << 7);
     out[12] = t->vacuum_kpa[0];
     out[13] = t->vacuum_kpa[1];
     out[14] = t->errors;
@@ -195,6 +202,15 @@ void wbrd_encode_info_request(uint8_t out[WBRD_INFO_REQUEST_LEN])
     out[2] = WBRD_TYPE_INFO_REQUEST;
     out[3] = 0;
     finish(out, WBRD_INFO_REQUEST_LEN);
+}
+
+void wbrd_encode_hil_sensor(const wbrd_hil_sensor_t *h, uint8_t out[WBRD_HIL_SENSOR_LEN])
+{
+    out[2] = WBRD_TYPE_HIL_SENSOR;
+    out[3] = h->vacuum_kpa[0];
+    out[4] = h->vacuum_kpa[1];
+    out[5] = (uint8_t)((h->estop_open ? WBRD_HIL_ESTOP_OPEN : 0) | h->reserved);
+    finish(out, WBRD_HIL_SENSOR_LEN);
 }
 
 void wbrd_encode_info(const wbrd_info_t *i, uint8_t out[WBRD_INFO_LEN])

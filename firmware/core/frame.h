@@ -14,12 +14,15 @@
 #define WBRD_TYPE_COMMAND 0x01u
 #define WBRD_TYPE_CAP 0x02u       /* PC -> board: the run-time duty cap (lowered-only safe) */
 #define WBRD_TYPE_INFO_REQUEST 0x03u /* PC -> board: answered by the info frame */
+#define WBRD_TYPE_HIL_SENSOR 0x04u /* PC -> board: a twin's vacuum and e-stop loop (HIL builds accept it) */
 #define WBRD_TYPE_TELEMETRY 0x84u /* v3 (v2: 0x82, 18 bytes, no cap byte) */
 #define WBRD_TYPE_BOOT 0x83u      /* board -> PC: why it reset, how its clock came up */
 #define WBRD_TYPE_INFO 0x85u      /* board -> PC: protocol version, compiled cap, build identity */
 #define WBRD_COMMAND_LEN 14u
 #define WBRD_CAP_LEN 6u
 #define WBRD_INFO_REQUEST_LEN 6u
+#define WBRD_HIL_SENSOR_LEN 8u
+#define WBRD_HIL_ESTOP_OPEN 0x01u /* HIL sensor byte 5 bit 0; bits 1-7 reserved */
 #define WBRD_TELEMETRY_LEN 19u
 #define WBRD_BOOT_LEN 8u
 #define WBRD_INFO_LEN 31u
@@ -77,6 +80,7 @@ typedef struct {
     uint8_t vacuum_kpa[2];
     bool sealed[2];
     bool watchdog, estop, fault, frame_error, saturated;
+    bool hil; /* status bit 7: a HIL build (accepts HIL sensor frames) */
     uint8_t errors, rejected;
     uint8_t duty_cap; /* the cap in force, counts */
 } wbrd_telemetry_t;
@@ -86,6 +90,12 @@ typedef struct {
     uint8_t compiled_cap;               /* wbrd_board.duty_cap it was built with */
     char build[WBRD_BUILD_LEN + 1];     /* build identity, NUL-terminated */
 } wbrd_info_t;
+
+typedef struct {
+    uint8_t vacuum_kpa[2]; /* rear, front: kPa below ambient */
+    bool estop_open;       /* the e-stop loop open */
+    uint8_t reserved;      /* byte 5 bits 1-7 seen (must be 0) */
+} wbrd_hil_sensor_t;
 
 typedef struct {
     uint8_t cause;  /* WBRD_RESET_* bits */
@@ -99,6 +109,7 @@ typedef struct {
         wbrd_command_t cmd;
         uint8_t cap;      /* WBRD_TYPE_CAP */
         uint8_t reserved; /* WBRD_TYPE_INFO_REQUEST: its byte 3 (must be 0) */
+        wbrd_hil_sensor_t hil; /* WBRD_TYPE_HIL_SENSOR */
         wbrd_telemetry_t tel;
         wbrd_boot_t boot;
         wbrd_info_t info;
@@ -124,6 +135,7 @@ void wbrd_encode_telemetry(const wbrd_telemetry_t *t, uint8_t out[WBRD_TELEMETRY
 void wbrd_encode_boot(const wbrd_boot_t *b, uint8_t out[WBRD_BOOT_LEN]);
 void wbrd_encode_cap(uint8_t cap, uint8_t out[WBRD_CAP_LEN]);
 void wbrd_encode_info_request(uint8_t out[WBRD_INFO_REQUEST_LEN]);
+void wbrd_encode_hil_sensor(const wbrd_hil_sensor_t *h, uint8_t out[WBRD_HIL_SENSOR_LEN]);
 void wbrd_encode_info(const wbrd_info_t *i, uint8_t out[WBRD_INFO_LEN]);
 #ifdef WBRD_TEST_HOOKS
 void wbrd_encode_test(uint8_t op, uint32_t arg, uint8_t out[WBRD_TEST_LEN]);

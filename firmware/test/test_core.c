@@ -59,11 +59,11 @@ static void test_golden_vectors(void **state)
     FILE *fp = fopen(golden_path, "r");
     assert_non_null(fp);
     char line[512], hex[256];
-    int counts[8] = {0}, noncanonical = 0, x_crc_errors = 0;
+    int counts[8] = {0}, noncanonical = 0, x_crc_errors = 0, hil_vectors = 0;
     while (fgets(line, sizeof line, fp)) {
         uint8_t bytes[64], enc[WBRD_FRAME_MAX];
         char build[64];
-        int v[20];
+        int v[21];
         unsigned x;
         wbrd_frame_t f;
         uint32_t errs;
@@ -93,9 +93,10 @@ static void test_golden_vectors(void **state)
             noncanonical += memcmp(enc, bytes, WBRD_COMMAND_LEN) != 0;
             counts[1]++;
         } else if (line[0] == 'T') {
-            assert_int_equal(sscanf(line, "T %255s %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d", hex,
+            assert_int_equal(sscanf(line, "T %255s %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d %d", hex,
                                     &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &v[9], &v[10],
-                                    &v[11], &v[12], &v[13], &v[14], &v[15], &v[16], &v[17], &v[18], &v[19]), 21);
+                                    &v[11], &v[12], &v[13], &v[14], &v[15], &v[16], &v[17], &v[18], &v[19], &v[20]),
+                             22);
             size_t n = unhex(hex, bytes, sizeof bytes);
             assert_int_equal(n, WBRD_TELEMETRY_LEN);
             assert_true(decode_one(bytes, n, &f, &errs));
@@ -117,6 +118,7 @@ static void test_golden_vectors(void **state)
             assert_int_equal(t->rejected, v[17]);
             assert_int_equal(t->saturated, v[18]);
             assert_int_equal(t->duty_cap, v[19]);
+            assert_int_equal(t->hil, v[20]);
             wbrd_encode_telemetry(t, enc);
             assert_memory_equal(enc, bytes, WBRD_TELEMETRY_LEN);
             counts[2]++;
@@ -145,6 +147,16 @@ static void test_golden_vectors(void **state)
             if (cap || !v[0]) /* a request with its reserved byte set has no encoder */
                 assert_memory_equal(enc, bytes, n);
             counts[cap ? 5 : 6]++;
+        } else if (line[0] == 'H') { /* HIL sensor frame */
+            assert_int_equal(sscanf(line, "H %255s %d %d %d %x", hex, &v[0], &v[1], &v[2], &x), 5);
+            golden_frame(hex, bytes, WBRD_HIL_SENSOR_LEN, WBRD_TYPE_HIL_SENSOR, &f);
+            assert_int_equal(f.u.hil.vacuum_kpa[0], v[0]);
+            assert_int_equal(f.u.hil.vacuum_kpa[1], v[1]);
+            assert_int_equal(f.u.hil.estop_open, v[2]);
+            assert_int_equal(f.u.hil.reserved, x);
+            wbrd_encode_hil_sensor(&f.u.hil, enc);
+            assert_memory_equal(enc, bytes, WBRD_HIL_SENSOR_LEN);
+            hil_vectors++;
         } else if (line[0] == 'I') {
             assert_int_equal(sscanf(line, "I %255s %d %d %63s", hex, &v[0], &v[1], build), 4);
             golden_frame(hex, bytes, WBRD_INFO_LEN, WBRD_TYPE_INFO, &f);
@@ -167,12 +179,13 @@ static void test_golden_vectors(void **state)
            "vectors\n", counts[0], counts[1], counts[2], counts[4], counts[5], counts[6], counts[7], counts[3]);
     assert_int_equal(counts[0], 3);
     assert_int_equal(counts[1], 13);
-    assert_int_equal(counts[2], 8);
+    assert_int_equal(counts[2], 9);
     assert_int_equal(counts[4], 5);
     assert_int_equal(counts[5], 4);
     assert_int_equal(counts[6], 2);
     assert_int_equal(counts[7], 3);
     assert_int_equal(counts[3], 7);
+    assert_int_equal(hil_vectors, 4);
     assert_int_equal(x_crc_errors, 7);
     assert_int_equal(noncanonical, 1); /* seq 17: a direction bit on a zero duty decodes to 0 */
 }
@@ -299,6 +312,7 @@ static void spec_config(wbrd_board_config_t *cfg)
     cfg->seal_on_q8 = 40u * 256u;
     cfg->seal_off_q8 = 25u * 256u;
     cfg->duty_cap = 255;
+    cfg->hil = false;
 }
 
 static void armed(uint32_t now)
@@ -697,6 +711,55 @@ static void test_info_request(void **state)
     assert_int_equal(b.rejected, 0);
 }
 
+/* The HIL sensor frame: a normal build refuses it (counted, answered by telemetry); a HIL
+ * build takes its vacuum over the board's reading (hysteresis as ever) and its e-stop loop
+ * bit as an input (latched; the reset frame clears it only once the bit is clear). */
+static void test_hil_sensor_frame(void **state)
+{
+    (void)state;
+    uint8_t h[WBRD_HIL_SENSOR_LEN], out[WBRD_REPLY_MAX];
+    wbrd_hil_sensor_t in = {.vacuum_kpa = {45, 10}};
+    wbrd_encode_hil_sensor(&in, h);
+    armed(0);
+    assert_int_equal(rx_frame(h, sizeof h, out), WBRD_TELEMETRY_LEN); /* normal build: refused */
+    assert_int_equal(b.rejected, 1);
+    assert_int_equal(out[11] & 0x80, 0); /* telemetry: not a HIL build */
+    wbrd_board_tick(&b, 1, no_vac);
+    assert_false(b.sealed[0]);
+    b.cfg.hil = true;
+    assert_int_equal(rx_frame(h, sizeof h, out), 0); /* accepted: no answer */
+    wbrd_board_tick(&b, 2, no_vac);
+    assert_true(b.sealed[0]);
+    assert_false(b.sealed[1]);
+    assert_int_equal(b.rejected, 1);
+    wbrd_board_telemetry_frame(&b, out);
+    assert_int_equal(out[11] & 0x80, 0x80);
+    assert_int_equal(out[12], 45);
+    in.vacuum_kpa[0] = 25; /* at seal_off: unsealed */
+    in.estop_open = true;
+    wbrd_encode_hil_sensor(&in, h);
+    rx_frame(h, sizeof h, out);
+    wbrd_board_tick(&b, 3, no_vac);
+    assert_false(b.sealed[0]);
+    assert_true(b.estop);
+    assert_int_equal(b.duty[0], 0);
+    wbrd_command_t reset = cmd(2, 0, 3, false);
+    reset.estop_reset = true;
+    assert_true(send(reset));
+    assert_true(b.estop); /* the loop is still open */
+    in.estop_open = false;
+    in.reserved = 0x02;
+    wbrd_encode_hil_sensor(&in, h);
+    assert_int_equal(rx_frame(h, sizeof h, out), WBRD_TELEMETRY_LEN); /* a reserved bit: refused */
+    assert_int_equal(b.rejected, 2);
+    in.reserved = 0;
+    wbrd_encode_hil_sensor(&in, h);
+    rx_frame(h, sizeof h, out);
+    reset.seq = 3;
+    assert_true(send(reset));
+    assert_false(b.estop);
+}
+
 int main(int argc, char **argv)
 {
     golden_path = argc > 1 ? argv[1] : "test/golden_frames.txt";
@@ -717,6 +780,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_duty_cap_and_saturated_is_no_fault),
         cmocka_unit_test(test_runtime_cap_frame),
         cmocka_unit_test(test_info_request),
+        cmocka_unit_test(test_hil_sensor_frame),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,6 +1,6 @@
 /* Host tool: a byte stream on stdin -> one line per decoded frame on stdout, in the golden
  * file's format without the hex ("C seq d1..d5 rear front enable estop reset reserved" /
- * "T ...", "P cap", "Q reserved", "I protocol cap build"), then "E <corrupt frames>". tests/firmware/test_c_codec.py feeds it the same
+ * "T ...", "P cap", "Q reserved", "H rear front estop_open reserved", "I protocol cap build"), then "E <corrupt frames>". tests/firmware/test_c_codec.py feeds it the same
  * streams as the Python FrameDecoder and compares. */
 #include <stdio.h>
 
@@ -21,6 +21,8 @@ int main(void)
             printf("P %u\n", f.u.cap);
         } else if (f.type == WBRD_TYPE_INFO_REQUEST) {
             printf("Q %u\n", f.u.reserved);
+        } else if (f.type == WBRD_TYPE_HIL_SENSOR) {
+            printf("H %u %u %d %x\n", f.u.hil.vacuum_kpa[0], f.u.hil.vacuum_kpa[1], f.u.hil.estop_open, f.u.hil.reserved);
         } else if (f.type == WBRD_TYPE_INFO) {
             printf("I %u %u %s\n", f.u.info.protocol, f.u.info.compiled_cap, f.u.info.build[0] ? f.u.info.build : "-");
         } else if (f.type == WBRD_TYPE_COMMAND) {
@@ -34,7 +36,7 @@ int main(void)
                    t->duty[2], t->duty[3], t->duty[4], t->pumps & 1u, t->pumps >> 1, t->vacuum_kpa[0],
                    t->vacuum_kpa[1], t->sealed[0], t->sealed[1], t->watchdog, t->estop, t->fault, t->frame_error,
                    t->errors, t->rejected);
-            printf(" %d %u\n", t->saturated, t->duty_cap);
+            printf(" %d %u %d\n", t->saturated, t->duty_cap, t->hil);
         }
     }
     printf("E %u\n", (unsigned)d.crc_errors);

@@ -36,7 +36,7 @@ def test_golden_file_is_what_the_codec_writes():
         "firmware/test/golden_frames.txt is stale: python -m wbrd_bridge.golden firmware/test/golden_frames.txt"
     )
     kinds = [line.split()[0] for line in golden.vectors() if not line.startswith("#")]
-    assert {k: kinds.count(k) for k in "KCTBPQIX"} == dict(K=3, C=13, T=8, B=5, P=4, Q=2, I=3, X=7)
+    assert {k: kinds.count(k) for k in "KCTBPQHIX"} == dict(K=3, C=13, T=9, B=5, P=4, Q=2, H=4, I=3, X=7)
 
 
 def test_command_flags_byte():

@@ -49,6 +49,7 @@ FIRMWARE = ROOT / "firmware"
 QEMU_ELF = FIRMWARE / "build" / "lm3s6965" / "wbrd_fw.elf"
 HOST_DECODE = FIRMWARE / "build" / "host" / "wbrd_decode"
 TM4C_ELF = FIRMWARE / "build" / "tm4c1294" / "wbrd_fw.elf"
+QEMU_HIL_ELF = FIRMWARE / "build" / "lm3s6965-hil" / "wbrd_fw.elf"  # make -C firmware qemu HIL=1
 
 # The QEMU image's test frame (firmware/core/frame.h, WBRD_TEST_HOOKS; absent from the TM4C1294
 # image): sync, 0x7E, op, 32-bit big-endian argument, CRC.
@@ -229,7 +230,8 @@ class Qemu:
 
     def __init__(self, tmp: Path, icount: Optional[str] = None):
         need(shutil.which("qemu-system-arm") is not None, "qemu-system-arm not installed")
-        need(QEMU_ELF.exists(), f"{QEMU_ELF} not built")
+        assert self.image is not None
+        need(self.image.exists(), f"{self.image} not built")
         sock = tmp / f"qmp{next(self._instances)}.sock"
         self.proc = subprocess.Popen(
             [
@@ -238,7 +240,7 @@ class Qemu:
                 "lm3s6965evb",
                 "-nographic",
                 "-kernel",
-                str(QEMU_ELF),
+                str(self.image),
                 "-serial",
                 "pty",
                 "-monitor",

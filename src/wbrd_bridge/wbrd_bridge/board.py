@@ -51,6 +51,13 @@ telemetry and re-sends its own.
 frame: ``PROTOCOL_VERSION``, the compiled cap, the build identity (``build``; the C
 firmware's is its ``git describe``).
 
+**HIL sensor.** A HIL build (``hil=True``, the firmware's ``HIL=1``; telemetry bit 7)
+accepts the HIL sensor frame (``protocol.HilSensor``): from then on its vacuum reading is
+the frame's (over the model or a sensor) and its e-stop input is ``estop_input`` or the
+frame's loop bit; the rules above then decide. Not answered when accepted. A normal build
+refuses it, as a HIL build one with a reserved bit: ``rejected`` counts it, telemetry
+answers. It neither feeds the watchdog nor touches the sequence.
+
 **Boot frame.** ``boot_frame()`` (``protocol.Boot``: reset cause, fault vector, clock) goes
 out once at power-on before the first telemetry (``PtyBoard`` sends it), and ``receive``
 puts it before the telemetry reply to every accepted re-arm frame.
@@ -75,6 +82,7 @@ from .protocol import (
     Cap,
     Command,
     FrameDecoder,
+    HilSensor,
     Info,
     InfoRequest,
     Telemetry,
@@ -130,6 +138,7 @@ class Board:
         duty_cap: int = 255,
         boot: Boot = Boot(RESET_POWER_ON, 0, CLOCK_OK),
         build: str = "python-board-core",
+        hil: bool = False,
     ):
         if not 0 <= seal_off_kpa < seal_on_kpa <= 255:
             raise ValueError(
@@ -154,6 +163,9 @@ class Board:
         self.estop_input = False  # a board input (button): latches the e-stop while active
         self.fault_input = False  # any other board fault: PWM off, pumps hold while active
         self.saturated_input = False  # a vacuum sensor at its rail: reported, not a fault
+        self.hil = hil  # a HIL build: accepts HIL sensor frames
+        self.hil_vacuum: Optional[Tuple[float, float]] = None  # kPa, the last HIL sensor frame's
+        self.hil_estop = False  # its e-stop loop bit
         self.applied: List[Command] = []  # every accepted frame, in order
         self.outputs: List[Tuple[Tuple[int, ...], Tuple[int, int]]] = []  # (duty, pumps) driven after each
         self._cmd: Optional[Command] = None  # the last accepted frame
@@ -171,9 +183,18 @@ class Board:
                 if not frame.reserved:
                     replies.append(self.info_frame())
                 continue
-            if not isinstance(frame, (Command, Cap)):
+            if not isinstance(frame, (Command, Cap, HilSensor)):
                 continue
             self.tick(now)  # a trip due before this frame happens first
+            if isinstance(frame, HilSensor):
+                if self.hil and not frame.reserved:
+                    self.hil_vacuum = (float(frame.vacuum_kpa[0]), float(frame.vacuum_kpa[1]))
+                    self.hil_estop = frame.estop_open
+                    self.tick(now)
+                else:
+                    self._refuse()
+                    replies.append(self.telemetry(now))
+                continue
             if isinstance(frame, Cap):
                 self.set_cap(frame.cap)
                 replies.append(self.telemetry(now))
@@ -226,7 +247,7 @@ class Board:
         s.seq = cmd.seq
         self._cmd = cmd
         self._last_valid = now
-        if cmd.estop_reset and not cmd.estop and not self.estop_input:
+        if cmd.estop_reset and not cmd.estop and not (self.estop_input or self.hil_estop):
             s.estop = False
         self.applied.append(cmd)
         self._drive()
@@ -248,6 +269,8 @@ class Board:
             stuck = self.sensor_stuck[i]
             if stuck is not None:
                 s.vacuum[i] = float(stuck)
+            elif self.hil_vacuum is not None:
+                s.vacuum[i] = self.hil_vacuum[i]
             elif vacuum_kpa is not None:
                 s.vacuum[i] = float(vacuum_kpa[i])
             else:
@@ -257,7 +280,7 @@ class Board:
                 s.sealed[i] = True
             elif s.vacuum[i] <= self.seal_off_kpa:
                 s.sealed[i] = False
-        if self.estop_input:
+        if self.estop_input or self.hil_estop:
             s.estop = True
         if not s.watchdog and (self._last_valid is None or now - self._last_valid >= self.watchdog_s):
             s.watchdog = True
@@ -303,6 +326,7 @@ class Board:
             rejected=s.rejected & 0xFF,
             saturated=bool(self.saturated_input),
             duty_cap=self.cap_in_force,
+            hil=self.hil,
         )
         self._errors_seen = errs
         return t

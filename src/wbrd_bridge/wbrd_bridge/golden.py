@@ -7,10 +7,11 @@ One vector per line, space-separated, trivial to read with sscanf; '#' starts a 
     K <ascii data as hex> <crc16 hex>                              CRC-16/CCITT-FALSE check
     C <frame hex> seq d1 d2 d3 d4 d5 rear front enable estop reset reserved(hex)
     T <frame hex> seq d1 d2 d3 d4 d5 rear front kpa_rear kpa_front sealed_rear sealed_front
-                  watchdog estop fault frame_error errors rejected saturated duty_cap
+                  watchdog estop fault frame_error errors rejected saturated duty_cap hil
     B <frame hex> cause vector clock                                boot frame
     P <frame hex> cap                                               duty-cap frame
     Q <frame hex> reserved                                          info request
+    H <frame hex> kpa_rear kpa_front estop_open reserved(hex)       HIL sensor frame
     I <frame hex> protocol compiled_cap build                       info frame (build: no spaces)
     X <frame hex>                                                   CRC corrupt: no frame
 
@@ -25,12 +26,14 @@ from typing import List
 
 from .protocol import (
     TYPE_COMMAND,
+    TYPE_HIL_SENSOR,
     TYPE_INFO_REQUEST,
     Boot,
     Cap,
     Command,
     Frame,
     FrameDecoder,
+    HilSensor,
     Info,
     InfoRequest,
     RawFrame,
@@ -39,6 +42,7 @@ from .protocol import (
     encode_boot,
     encode_cap,
     encode_command,
+    encode_hil_sensor,
     encode_info,
     encode_telemetry,
     info_request,
@@ -63,11 +67,13 @@ def describe(f: Frame) -> List[str]:
         return ["P", _b(f.cap)]
     if isinstance(f, InfoRequest):
         return ["Q", _b(f.reserved)]
+    if isinstance(f, HilSensor):
+        return ["H", *map(_b, f.vacuum_kpa), _b(f.estop_open), f"{f.reserved:x}"]
     if isinstance(f, Info):
         return ["I", _b(f.protocol), _b(f.compiled_cap), f.build or "-"]
     assert isinstance(f, Telemetry)
     status = [_b(f.watchdog), _b(f.estop), _b(f.fault), _b(f.frame_error)]
-    counts = [_b(f.errors), _b(f.rejected), _b(f.saturated), _b(f.duty_cap)]
+    counts = [_b(f.errors), _b(f.rejected), _b(f.saturated), _b(f.duty_cap), _b(f.hil)]
     head = ["T", _b(f.seq), *map(_b, f.duty), *map(_b, f.pumps)]
     return head + [*map(_b, f.vacuum_kpa), *map(_b, f.sealed), *status, *counts]
 
@@ -114,6 +120,13 @@ def vectors() -> List[str]:
         Telemetry(3, (0,) * 5, (1, 1), (255, 12), (True, False), False, False, False, False, 0, 0, True),
         Telemetry(4, (80, -80, 7, 0, 0), (0, 1), (1, 59), (False, True), *(False,) * 4, 2, 9, False, 80),
         Telemetry(5, (1, 0, 0, 0, -1), (1, 1), (0, 0), (False, False), *(False,) * 4, 0, 0, duty_cap=1),
+        Telemetry(6, (9, 0, 0, 0, -9), (0, 1), (3, 47), (False, True), *(False,) * 4, 0, 1, hil=True),
+    ]
+    hils = [
+        encode_hil_sensor((60, 0)),
+        encode_hil_sensor((12.6, 255.0), estop_open=True),
+        encode_hil_sensor((0, 0)),
+        make_frame(bytes([TYPE_HIL_SENSOR, 40, 41, 0x82])),
     ]
     caps = [encode_cap(80), encode_cap(1), encode_cap(255), make_frame(bytes([0x02, 0]))]
     infos = [
@@ -126,7 +139,7 @@ def vectors() -> List[str]:
     boots = [Boot(0x01), Boot(0x20, 3), Boot(0x88, 34), Boot(0x02, 0, 1), Boot(0xFF, 255, 2)]
     out += [_line(f) for f in cmds] + [_line(encode_telemetry(t)) for t in tels]
     out += [_line(encode_boot(b)) for b in boots]
-    out += [_line(f) for f in caps + infos]
+    out += [_line(f) for f in caps + infos + hils]
     for f, i, bit in [
         (cmds[0], 6, 0x40),
         (cmds[4], 13, 0x01),

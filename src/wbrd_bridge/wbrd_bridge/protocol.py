@@ -42,6 +42,23 @@ Info request, PC -> board, 6 bytes: ``0xA5 0x5A 0x03 0x00`` + CRC of bytes 2..3 
 reserved: a request with it set is not answered). Answered by one info frame (no
 telemetry); changes nothing.
 
+HIL sensor, PC -> board, 8 bytes (hardware-in-the-loop on a board with no robot attached:
+a twin's sensor readings reach the firmware's own rules)::
+
+    0-1   0xA5 0x5A        sync
+    2     0x04             type
+    3     rear vacuum      kPa below ambient, 0..255
+    4     front vacuum     kPa below ambient, 0..255
+    5     inputs           bit 0 the e-stop loop open; bits 1-7 reserved
+    6-7   CRC-16/CCITT-FALSE of bytes 2..5
+
+    Accepted only by a HIL build (``make -C firmware qemu HIL=1``; telemetry status bit 7
+    set): from then on (until reset) the board's vacuum reading is these values, and its
+    e-stop input is its own or bit 0; its rules (hysteresis, seal, e-stop latch) decide as
+    on the robot. Not answered when accepted. A normal build refuses it (and a HIL build one
+    with a reserved bit): ``rejected`` counts it, a telemetry frame answers. It neither feeds
+    the watchdog nor touches the sequence.
+
 Telemetry, board -> PC, 19 bytes (a reply to every CRC-valid command or cap frame, accepted
 or refused, and unsolicited at the board's telemetry rate, 10 Hz)::
 
@@ -56,7 +73,8 @@ or refused, and unsolicited at the board's telemetry rate, 10 Hz)::
                            state; cleared by the re-arm frame), bit 3 e-stop latched, bit 4 other
                            board fault (a clock fault: the board drives no motor), bit 5 a
                            corrupt frame was seen since the last telemetry, bit 6 a vacuum
-                           sensor saturated (at its rail: reported, not a fault); bit 7 zero
+                           sensor saturated (at its rail: reported, not a fault); bit 7 a HIL
+                           build (it accepts HIL sensor frames)
     12    rear vacuum      kPa below ambient, 0..255
     13    front vacuum     kPa below ambient, 0..255
     14    errors           corrupt frames (CRC), mod 256
@@ -113,12 +131,14 @@ SYNC = b"\xa5\x5a"
 TYPE_COMMAND = 0x01
 TYPE_CAP = 0x02
 TYPE_INFO_REQUEST = 0x03
+TYPE_HIL_SENSOR = 0x04
 TYPE_TELEMETRY = 0x84
 TYPE_BOOT = 0x83
 TYPE_INFO = 0x85
 COMMAND_LEN = 14
 CAP_LEN = 6
 INFO_REQUEST_LEN = 6
+HIL_SENSOR_LEN = 8
 TELEMETRY_LEN = 19
 BOOT_LEN = 8
 INFO_LEN = 31
@@ -127,6 +147,7 @@ _LEN = {
     TYPE_COMMAND: COMMAND_LEN,
     TYPE_CAP: CAP_LEN,
     TYPE_INFO_REQUEST: INFO_REQUEST_LEN,
+    TYPE_HIL_SENSOR: HIL_SENSOR_LEN,
     TYPE_TELEMETRY: TELEMETRY_LEN,
     TYPE_BOOT: BOOT_LEN,
     TYPE_INFO: INFO_LEN,
@@ -217,6 +238,7 @@ class Telemetry:
     rejected: int  # valid-CRC frames refused (reserved bits, sequence, stale), mod 256
     saturated: bool = False  # a vacuum sensor at its rail (reported, not a fault)
     duty_cap: int = DUTY_MAX  # counts: the cap in force on the board (min(run-time, compiled))
+    hil: bool = False  # a HIL build: it accepts HIL sensor frames
 
 
 @dataclass(frozen=True)
@@ -224,6 +246,15 @@ class Cap:
     """The duty-cap frame (PC -> board): the run-time cap, counts."""
 
     cap: int
+
+
+@dataclass(frozen=True)
+class HilSensor:
+    """The HIL sensor frame (PC -> board): a twin's cup vacuum, kPa, and e-stop loop."""
+
+    vacuum_kpa: Tuple[int, int]  # (rear, front), kPa below ambient, 0..255
+    estop_open: bool = False
+    reserved: int = 0  # inputs bits 1-7 seen (must be 0)
 
 
 @dataclass(frozen=True)
@@ -353,6 +384,12 @@ def info_request() -> bytes:
     return make_frame(bytes([TYPE_INFO_REQUEST, 0]))
 
 
+def encode_hil_sensor(vacuum_kpa: Sequence[float], estop_open: bool = False) -> bytes:
+    """The HIL sensor frame; vacuum rounded and clipped to 0..255 kPa."""
+    kpa = [min(max(int(round(float(k))), 0), 255) for k in vacuum_kpa]
+    return make_frame(bytes([TYPE_HIL_SENSOR, kpa[0], kpa[1], 1 if estop_open else 0]))
+
+
 def encode_info(i: Info) -> bytes:
     build = i.build.encode("ascii")[:BUILD_LEN].ljust(BUILD_LEN, b"\0")
     return make_frame(bytes([TYPE_INFO, i.protocol & 0xFF, i.compiled_cap & 0xFF]) + build)
@@ -367,6 +404,7 @@ def encode_telemetry(t: Telemetry) -> bytes:
         | (t.fault << 4)
         | (t.frame_error << 5)
         | (t.saturated << 6)
+        | (t.hil << 7)
     )
     kpa = [min(max(int(k), 0), 255) for k in t.vacuum_kpa]
     body = bytes(
@@ -398,7 +436,7 @@ def encode_boot(b: Boot) -> bytes:
     return make_frame(bytes([TYPE_BOOT, b.cause & 0xFF, b.vector & 0xFF, b.clock & 0xFF]))
 
 
-Frame = Union[Command, Cap, InfoRequest, Telemetry, Boot, Info]
+Frame = Union[Command, Cap, InfoRequest, HilSensor, Telemetry, Boot, Info]
 
 
 def _decode_body(body: bytes) -> Frame:
@@ -408,6 +446,8 @@ def _decode_body(body: bytes) -> Frame:
         return Cap(body[1])
     if body[0] == TYPE_INFO_REQUEST:
         return InfoRequest(body[1])
+    if body[0] == TYPE_HIL_SENSOR:
+        return HilSensor((body[1], body[2]), bool(body[3] & 1), body[3] & 0xFE)
     if body[0] == TYPE_INFO:
         return Info(body[1], body[2], body[3:].split(b"\0", 1)[0].decode("ascii", "replace"))
     if body[0] == TYPE_COMMAND:
@@ -439,6 +479,7 @@ def _decode_body(body: bytes) -> Frame:
         rejected=body[13],
         saturated=bool(s & 64),
         duty_cap=body[14],
+        hil=bool(s & 128),
     )
 
 
@@ -456,6 +497,11 @@ class FrameDecoder:
         self.crc_errors = 0
         self.dropped_bytes = 0
         self._max = max_buffer
+
+    def pending(self) -> int:
+        """Bytes held of a frame not yet complete (0: the stream is at a frame boundary; a
+        HIL tap inserts its sensor frame only there)."""
+        return len(self._buf)
 
     def feed(self, data: bytes) -> List[Union[Frame, RawFrame]]:
         self._buf += data

@@ -52,6 +52,7 @@ class GraphOptions:
     exit_when_done: bool = True  # sim: the controller exits 0 after its cycles
     port: Optional[str] = None  # hw: the TIVA board's serial port
     board: Optional[str] = None  # hil: the firmware board (qemu | tm4c-emu | a serial device)
+    firmware: Optional[str] = None  # hil --board qemu | tm4c-emu: the ELF (e.g. a HIL=1 build)
     video_device: Optional[str] = None  # hw: V4L2 camera
     start: bool = False  # hw: start the gait on the first valid measurement
     bag: Optional[str] = None  # replay: bag folder
@@ -219,6 +220,7 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                     lambda o: (
                         ["measurement:=image", f"hil.link:={o.port}"]
                         + _str("hil.board", o.board)
+                        + _str("hil.firmware", o.firmware)
                         + (["real_time_factor:=1.0"] if o.realtime else [])
                         + _opt("scenario", o.scenario)
                     ),

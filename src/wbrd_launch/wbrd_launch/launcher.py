@@ -67,6 +67,8 @@ options:
   --board qemu|tm4c-emu|DEV   hil: the board is the firmware (QEMU lm3s6965evb image, the TM4C1294
                               image under wbrd_tiva_emu, or a LaunchPad's serial port) and the
                               twin the plant, applying what the board reports it applied
+  --firmware ELF              hil --board qemu|tm4c-emu: the image it runs (default
+                              firmware/build/<target>/; a HIL=1 build gets the twin's cup vacuum)
   --video-device DEV          hw: V4L2 camera (default: config/vision.yaml)
   --start                     hw, hil: arm and start the gait at the first measurement where the
                               arm preconditions hold (otherwise: wbrd_ctl arm, then wbrd_ctl start)
@@ -132,6 +134,7 @@ _VALUED = (
     "--port",
     "--video-device",
     "--board",
+    "--firmware",
     "--bag",
     "--rate",
     "--params",
@@ -228,6 +231,12 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
             raise UsageError("--board is a hil option")
         if board not in ("qemu", "tm4c-emu") and not os.path.exists(board):
             raise UsageError(f"--board must be qemu, tm4c-emu or a serial port ('{board}' does not exist)")
+    firmware = val.get("--firmware")
+    if firmware is not None:
+        if board not in ("qemu", "tm4c-emu"):
+            raise UsageError("--firmware goes with --board qemu or tm4c-emu")
+        if not os.path.isfile(firmware):
+            raise UsageError(f"firmware image '{firmware}' does not exist")
     if mode == "hil" and not port:
         port = os.path.join(tempfile.gettempdir(), f"wbrd_hil.{os.getpid()}.tiva")
     if mode == "replay":
@@ -262,6 +271,7 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
         port=port,
         video_device=val.get("--video-device"),
         board=board,
+        firmware=_abs(firmware),
         start="--start" in flags,
         bag=_abs(bag),
         rate=float(rate) if rate else None,

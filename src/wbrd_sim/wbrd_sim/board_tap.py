@@ -52,7 +52,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from wbrd_bridge.protocol import Boot, Command, FrameDecoder, Info, Telemetry, info_request
+from wbrd_bridge.protocol import Boot, Command, FrameDecoder, Info, Telemetry, encode_hil_sensor, info_request
 from wbrd_bridge.pty_board import AppliedFrame
 from wbrd_common.param_files import config_dir
 
@@ -223,6 +223,8 @@ class BoardTap:
         self._delivered: Dict[int, Command] = {}
         self._prev = (0, True)  # seq, watchdog at power-on
         self._last: Optional[Telemetry] = None
+        self._vacuum: Optional[Tuple[float, float]] = None  # to send to a HIL build
+        self.hil_frames = 0
         self.t0 = time.monotonic()
         self._running = True
         self._thread = threading.Thread(target=self._loop, name="board_tap", daemon=True)
@@ -271,6 +273,18 @@ class BoardTap:
                 if data:
                     self._write(self.master, data)  # to the bridge first: the tap adds no wait
                     self._from_board(data)
+            self._send_sensor(fd)
+
+    def _send_sensor(self, fd: int) -> None:
+        """The pending vacuum to a HIL build, only at a frame boundary of the PC's stream
+        (no partial command in the decoder), so no frame of the bridge is split."""
+        with self.cond:
+            vac, t = self._vacuum, self._last
+            if vac is None or t is None or not t.hil or self._cmds.pending():
+                return
+            self._vacuum = None
+            self.hil_frames += 1
+        self._write(fd, encode_hil_sensor(vac))
 
     @staticmethod
     def _read(fd: int) -> bytes:
@@ -331,8 +345,12 @@ class BoardTap:
 
     # ------------------------------------------------------------ the twin's side (TwinBoard's)
     def set_vacuum(self, kpa: Sequence[float]) -> None:
-        """The firmware reads its own vacuum input (its model, or the sensor): nothing to do
-        until the HIL sensor frame exists."""
+        """The plant's cup vacuum, kPa: sent to a HIL build (its telemetry's bit 7) in a HIL
+        sensor frame, between two of the PC's frames; a normal build reads its own input
+        (the QEMU port's model, the emulated TM4C's cups) and is sent nothing (it would
+        refuse the frame and count it)."""
+        with self.cond:
+            self._vacuum = (float(kpa[0]), float(kpa[1]))
 
     def mark(self) -> int:
         with self.cond:
@@ -374,6 +392,7 @@ class BoardTap:
                 "frames_accepted": len(self.applied),
                 "board_reports": len(self.reports),
                 "board_boots": len(self.boots),
+                "hil_sensor_frames": self.hil_frames,
                 "rejected": -1 if t is None else t.rejected,
                 "frame_errors": -1 if t is None else t.errors,
                 "watchdog": None if t is None else t.watchdog,
