@@ -29,8 +29,14 @@ ARM_COMMON := -mthumb -Os -ffunction-sections -fdata-sections -nostartfiles --sp
 M4F := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 M3 := -mcpu=cortex-m3 -mfloat-abi=soft
 
-.PHONY: all test tm4c1294 qemu qemu-test flash clean FORCE
-all: test tm4c1294 qemu
+.PHONY: all test tm4c1294 qemu hil qemu-test flash clean FORCE
+all: test tm4c1294 qemu hil
+
+# the HIL builds of both images (build/*-hil/): the graph tests walk the QEMU one
+hil:
+ifneq ($(HIL),1)
+	$(MAKE) qemu tm4c1294 HIL=1
+endif
 
 # FORCE: the build identity changes with every commit; gen_config.py keeps the file (and its
 # timestamp) when its text is unchanged, so nothing rebuilds for nothing.
@@ -68,7 +74,7 @@ $(LM3S)/wbrd_fw.elf: $(LM3S_SRC) core/*.h port/cortexm/*.h port/lm3s6965/lm3s696
 	$(CROSS)gcc $(ARM_COMMON) $(M3) $(HIL_DEF) -DWBRD_TEST_HOOKS -Wl,--gc-sections -Lport/cortexm -T port/lm3s6965/lm3s6965.ld -o $@ $(LM3S_SRC) -lgcc
 	$(CROSS)size $@
 qemu: $(LM3S)/wbrd_fw.elf
-qemu-test: qemu $(BUILD)/host/wbrd_decode
+qemu-test: qemu hil $(BUILD)/host/wbrd_decode
 	cd $(ROOT) && WBRD_REQUIRE_FIRMWARE=1 bash scripts/test.sh tests/firmware tests/bridge/test_bridge_faults.py -q -s
 
 # ---------------------------------------------------------------- flash (EK-TM4C1294XL over its ICDI)

@@ -7,6 +7,7 @@ board's report of its safe outputs 18 ms; e-stop input -> its report of e-stop a
 41 and 72 ms (20 ms debounce + the next frame's reply; two runs). What must follow is what the robot would show: the board's safe
 outputs in its telemetry, the bridge's fault, the controller's safe stop."""
 
+import re
 import sys
 import time
 from pathlib import Path
@@ -15,13 +16,13 @@ import pytest
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from graph_util import start_graph, wait_for
+from graph_util import run_walk, start_graph, wait_for
 from wbrd_bag.bag_reader import read_messages
 from wbrd_bridge.protocol import encode_command, stop_frame
 from wbrd_interfaces.msg import Actuation, BoardState
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "firmware"))
-from boards import Link, Qemu  # noqa: E402
+from boards import QEMU_HIL_ELF, Link, Qemu  # noqa: E402
 
 pytestmark = pytest.mark.graph
 
@@ -149,3 +150,44 @@ def test_estop_at_the_board_input_stops_the_walk_and_stays_latched_across_reset(
     assert link.boots, "no boot frame after the reset"
     assert held.estop and held.duty == (0,) * 5, held  # latched after the reset, loop closed again
     assert not cleared.estop, cleared  # only the e-stop reset frame clears it
+
+
+def test_seal_loss_through_injected_vacuum_ends_in_a_safe_stop(tmp_path):
+    """Weak cups (config/scenarios/seal_loss.yaml) on the QEMU HIL build: the plant's cup
+    vacuum reaches the firmware in HIL sensor frames; the FIRMWARE's hysteresis reports the
+    held cup unsealed; the controller stops within two control periods, pumps holding."""
+    assert QEMU_HIL_ELF.exists(), "make -C firmware qemu HIL=1"
+    r = run_walk(
+        "ros2_ws/wbrd_graph.sh",
+        "hil",
+        "--start",
+        "--scenario",
+        "seal_loss",
+        "--board",
+        "qemu",
+        "--firmware",
+        str(QEMU_HIL_ELF),
+        "--bag-dir",
+        str(tmp_path / "bags"),
+        out=tmp_path,
+        timeout=600,
+    )
+    log = (tmp_path / "logs" / "wbrd_controller.log").read_text()
+    assert r.returncode != 0 and "exiting with code 3" in log, r.stderr[-3000:]
+    m = re.search(r"-> safe_stop at t=([0-9.]+): anchor lost", log)
+    assert m, log[-3000:]
+    t_stop = float(m.group(1))
+    states, acts, modes = _after(tmp_path, 0.0)
+    lost = [
+        s
+        for s in states
+        if s.front_pump != s.rear_pump
+        and not (s.front_sealed if s.front_pump else s.rear_sealed)
+        and _ns(s.applied_stamp) > 0
+    ]
+    assert lost, "the firmware never reported the held cup unsealed"
+    t_lost = _ns(lost[0].applied_stamp) / 1e9
+    print(f"seal loss through the HIL firmware: reported at t={t_lost:.2f} s, safe stop at t={t_stop:.2f} s")
+    assert t_stop - t_lost <= 2 * 0.05 + 1e-6, (t_lost, t_stop)
+    assert modes[-1] == "safe_stop"
+    assert list(acts[-1].duty) == [0] * 5 and acts[-1].rear_pump and acts[-1].front_pump
