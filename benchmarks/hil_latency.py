@@ -30,10 +30,16 @@ message, its checks and the frame codec are plain Python over five numbers for t
 (numpy's per-call overhead, cold, was ~0.5 ms in the controller's message and ~0.3 ms in the
 bridge), and the CRC is the standard library's C one (``binascii.crc_hqx``).
 
-Prints progress on stderr and, as the LAST line of stdout, one JSON object:
-measurement_to_board_ms_median, measurement_to_board_ms_p99, serial_rtt_ms_median (+ counts).
+``--board qemu|tm4c-emu|DEV`` measures the firmware board too, in the same run, after the
+Python board: the twin's serial tap (``wbrd_sim.board_tap``) between the bridge and the
+firmware, the answer being the board's telemetry reporting the frame applied (what the plant
+gets in ``walk_twin.sh hil --board``): ``board_ms_median``, ``_p99`` beside the Python board's.
 
-    .venv/bin/python benchmarks/hil_latency.py [--count 300]
+Prints progress on stderr and, as the LAST line of stdout, one JSON object:
+measurement_to_board_ms_median, measurement_to_board_ms_p99, serial_rtt_ms_median (+ counts;
+with --board also board, board_ms_median, board_ms_p90, board_ms_p99, board_measurements).
+
+    .venv/bin/python benchmarks/hil_latency.py [--count 300] [--board qemu|tm4c-emu|DEV]
 """
 
 from __future__ import annotations
@@ -55,6 +61,7 @@ import numpy as np
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=300, help="measurements (and RTT samples)")
+    ap.add_argument("--board", default="", help="also the firmware board: qemu | tm4c-emu | a serial device")
     a = ap.parse_args()
 
     import rclpy
@@ -88,60 +95,68 @@ def main() -> int:
     nodes = [
         n for n in graph_plan.plan("hw", opts, config=config) if n.name in ("wbrd_controller", "wbrd_bridge")
     ]
-    procs = [
-        subprocess.Popen(
-            list(n.argv),
-            env=env,
-            stdout=open(tmp / f"{n.name}.log", "wb"),
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-        for n in nodes
-    ]
-    lat, rtt = [], []
-    try:
-        ctx = rclpy.Context()
-        rclpy.init(context=ctx, domain_id=domain)
-        node = rclpy.create_node("wbrd_hil_latency", namespace=graph_plan.contract.NAMESPACE, context=ctx)
-        ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
-        ex.add_node(node)
-        pub = wros.create_pub(node, "joint_states")
-        acts = wros.create_pub(node, "actuation")  # noqa: F841  (discovery only)
-        deadline = time.monotonic() + 60
-        print("[hil_latency] waiting for the controller and the bridge ...", file=sys.stderr)
-        while pub.get_subscription_count() == 0 or board.mark() == 0:
-            ex.spin_once(timeout_sec=0.05)
-            if time.monotonic() > deadline:
-                raise SystemExit("controller / bridge did not come up: see " + str(tmp))
-        for _ in range(20):  # warm-up: let every endpoint match
-            ex.spin_once(timeout_sec=0.05)
-        q = np.zeros(5)
-        next_t = time.monotonic()
-        for i in range(a.count + 10):
-            while time.monotonic() < next_t:
-                ex.spin_once(timeout_sec=max(0.0, next_t - time.monotonic()))
-            next_t += period
-            msg = wros.joint_state(None, position=q)  # built first: the stamp is the publication's
-            mark = board.mark()
-            now = time.time()
-            msg.header.stamp = wros.sec_to_stamp(now)
-            pub.publish(msg)
-            f = board.wait_answer(mark, 1.0)
-            if f is not None and i >= 10:
-                lat.append((f.wall - now) * 1e3)
-            if i % 100 == 0:
-                print(f"[hil_latency] {i}/{a.count + 10} measurements", file=sys.stderr)
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
-    finally:
-        for p in procs:
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-        for p in procs:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
+
+    def measure(board, name: str) -> list:
+        """The controller and bridge on ``link`` (``board`` serves it): measurement -> the
+        board's applied answer, ms, per measurement after a 10-measurement warm-up."""
+        procs = [
+            subprocess.Popen(
+                list(n.argv),
+                env=env,
+                stdout=open(tmp / f"{n.name}.{name}.log", "wb"),
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+            for n in nodes
+        ]
+        lat = []
+        try:
+            ctx = rclpy.Context()
+            rclpy.init(context=ctx, domain_id=domain)
+            node = rclpy.create_node("wbrd_hil_latency", namespace=graph_plan.contract.NAMESPACE, context=ctx)
+            ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
+            ex.add_node(node)
+            pub = wros.create_pub(node, "joint_states")
+            acts = wros.create_pub(node, "actuation")  # noqa: F841  (discovery only)
+            deadline = time.monotonic() + 60
+            print(f"[hil_latency] {name}: waiting for the controller and the bridge ...", file=sys.stderr)
+            while pub.get_subscription_count() == 0 or board.mark() == 0:
+                ex.spin_once(timeout_sec=0.05)
+                if time.monotonic() > deadline:
+                    raise SystemExit("controller / bridge did not come up: see " + str(tmp))
+            for _ in range(20):  # warm-up: let every endpoint match
+                ex.spin_once(timeout_sec=0.05)
+            q = np.zeros(5)
+            next_t = time.monotonic()
+            for i in range(a.count + 10):
+                while time.monotonic() < next_t:
+                    ex.spin_once(timeout_sec=max(0.0, next_t - time.monotonic()))
+                next_t += period
+                msg = wros.joint_state(None, position=q)  # built first: the stamp is the publication's
+                mark = board.mark()
+                now = time.time()
+                msg.header.stamp = wros.sec_to_stamp(now)
+                pub.publish(msg)
+                f = board.wait_answer(mark, 1.0)
+                if f is not None and i >= 10:
+                    lat.append((f.wall - now) * 1e3)
+                if i % 100 == 0:
+                    print(f"[hil_latency] {name}: {i}/{a.count + 10} measurements", file=sys.stderr)
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+        finally:
+            for p in procs:
+                if p.poll() is None:
+                    os.killpg(p.pid, signal.SIGINT)
+            for p in procs:
+                try:
+                    p.wait(10)
+                except subprocess.TimeoutExpired:
+                    os.killpg(p.pid, signal.SIGKILL)
+        return lat
+
+    lat = measure(board, "python")
+    rtt = []
     # serial round trip: this process <-> the board's thread, over the same pty; the board's
     # watchdog has tripped once the bridge is gone, so the first frame re-arms with any seq
     deadline = time.monotonic() + 2.0
@@ -160,6 +175,15 @@ def main() -> int:
             rtt.append((time.perf_counter() - t0) * 1e3)
     port.close()
     board.close()
+    fw = []
+    if a.board:
+        from wbrd_sim.board_tap import BoardTap, FirmwareBoard
+
+        tap = BoardTap(link, FirmwareBoard(a.board, workdir=str(tmp)))
+        try:
+            fw = measure(tap, a.board)
+        finally:
+            tap.close()
     out = {
         "measurement_to_board_ms_median": round(float(np.median(lat)), 3) if lat else None,
         "measurement_to_board_ms_p90": round(float(np.percentile(lat, 90)), 3) if lat else None,
@@ -170,8 +194,16 @@ def main() -> int:
         "target_median_ms": 5.0,
         "loadavg_1min": round(os.getloadavg()[0], 2),
     }
+    if a.board:
+        out.update(
+            board=a.board,
+            board_ms_median=round(float(np.median(fw)), 3) if fw else None,
+            board_ms_p90=round(float(np.percentile(fw, 90)), 3) if fw else None,
+            board_ms_p99=round(float(np.percentile(fw, 99)), 3) if fw else None,
+            board_measurements=len(fw),
+        )
     print(json.dumps(out))
-    return 0 if lat and rtt else 1
+    return 0 if lat and rtt and (fw or not a.board) else 1
 
 
 if __name__ == "__main__":

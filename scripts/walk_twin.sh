@@ -7,6 +7,9 @@
 # `scripts/walk_twin.sh hil [...]`: the same walk in hardware-in-the-loop: the hw graph
 # (camera node, controller, bridge on a serial port, recorder) with the twin behind the
 # serial link as robot + board (graph mode hil, gait started on the first measurement).
+# `scripts/walk_twin.sh hil --board qemu|tm4c-emu|/dev/ttyACM0`: the board is the firmware
+# (QEMU image, the TM4C1294 image under wbrd_tiva_emu, a LaunchPad) and the twin the plant,
+# applying what the board reports it applied (docs/hardware.md, "HIL on the firmware board").
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"

@@ -44,6 +44,7 @@ from wbrd_bridge.protocol import (
     make_frame,
     stop_frame,
 )
+from wbrd_sim.board_tap import qmp_call
 
 FIRMWARE = ROOT / "firmware"
 QEMU_ELF = FIRMWARE / "build" / "lm3s6965" / "wbrd_fw.elf"
@@ -279,14 +280,7 @@ class Qemu:
 
     def qmp(self, cmd: str, **arguments) -> dict:
         """One QMP command; its answer (events in between are skipped)."""
-        self._qmp.write(json.dumps({"execute": cmd, "arguments": arguments}) + "\n")
-        self._qmp.flush()
-        while True:
-            r = json.loads(self._qmp.readline())
-            if "error" in r:
-                raise AssertionError(f"QMP {cmd}: {r['error']}")
-            if "return" in r:
-                return r["return"]
+        return qmp_call(self._qmp, cmd, **arguments)
 
     def estop_button(self, pressed: bool) -> None:
         ctrl = {"type": "qcode", "data": "ctrl"}

@@ -2,30 +2,19 @@
 graph — camera node, controller, bridge on a serial port, recorder — walks the twin, which
 stands behind a pty as the robot and its board; only serial bytes cross to the plant."""
 
-import re
 from collections import Counter
 
 import pytest
+from hil_bag import ns as _ns
+from hil_bag import seal_loss_walk
+from hil_bag import topics as _topics
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
 
 from graph_util import json_report, run_walk
-from wbrd_bag.bag_reader import read_messages
 from wbrd_interfaces.msg import Actuation, BoardState
 
 pytestmark = pytest.mark.graph
-
-
-def _ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def _topics(bag):
-    out = {}
-    for m in read_messages(bag):
-        out.setdefault(m.topic, []).append(m)
-    return out
 
 
 # Tracking error of the 3-cycle HIL walk, measured 22 Dec 2026 with
@@ -89,36 +78,4 @@ def test_hil_bag_holds_one_actuation_and_one_applied_frame_per_measurement(hil_w
 def test_hil_seal_loss_ends_in_a_safe_stop(tmp_path):
     """Weak cups (config/scenarios/seal_loss.yaml): the held cup peels; the board's vacuum
     sensing reports it; the controller stops within two control periods, pumps holding."""
-    r = run_walk(
-        "ros2_ws/wbrd_graph.sh",
-        "hil",
-        "--start",
-        "--scenario",
-        "seal_loss",
-        "--bag-dir",
-        str(tmp_path / "bags"),
-        out=tmp_path,
-        timeout=600,
-    )
-    log = (tmp_path / "logs" / "wbrd_controller.log").read_text()
-    assert r.returncode != 0 and "exiting with code 3" in log, r.stderr[-3000:]
-    m = re.search(r"-> safe_stop at t=([0-9.]+): anchor lost", log)
-    assert m, log[-3000:]
-    t_stop = float(m.group(1))
-    (bag,) = sorted((tmp_path / "bags").iterdir())
-    topics = _topics(bag)
-    states = [deserialize_message(x.data, BoardState) for x in topics["/wbrd/board/state"]]
-    # the last actuation before the stop whose frame the board reports with the cup unsealed
-    lost = [
-        s
-        for s in states
-        if s.front_pump and not s.rear_pump and not s.front_sealed and _ns(s.applied_stamp) > 0
-    ]  # a report before any frame it can name: stamp 0
-    assert lost, "the board never reported the held cup unsealed"
-    t_lost = _ns(lost[0].applied_stamp) / 1e9
-    assert t_stop - t_lost <= 2 * 0.05 + 1e-6, (t_lost, t_stop)
-    acts = [deserialize_message(x.data, Actuation) for x in topics["/wbrd/actuation"]]
-    last = acts[-1]
-    assert list(last.duty) == [0] * 5 and last.rear_pump and last.front_pump
-    modes = [deserialize_message(x.data, String).data for x in topics["/wbrd/mode"]]
-    assert modes[-1] == "safe_stop"
+    seal_loss_walk(tmp_path)

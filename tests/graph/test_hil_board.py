@@ -7,28 +7,18 @@ it applied (its telemetry), never what the PC sent."""
 from collections import Counter
 
 import pytest
+from hil_bag import ns as _ns
+from hil_bag import topics as _topics
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from graph_util import json_report, run_walk
-from wbrd_bag.bag_reader import read_messages
 from wbrd_interfaces.msg import Actuation, BoardState
 from wbrd_sim.board_tap import default_image
 
 pytestmark = pytest.mark.graph
 
 IMAGES = {k: default_image(k) for k in ("qemu", "tm4c-emu")}  # make -C firmware qemu tm4c1294
-
-
-def _ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def _topics(bag):
-    out = {}
-    for m in read_messages(bag):
-        out.setdefault(m.topic, []).append(m)
-    return out
 
 
 @pytest.fixture(scope="module", params=["qemu", "tm4c-emu"])

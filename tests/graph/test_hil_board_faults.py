@@ -7,37 +7,36 @@ board's report of its safe outputs 18 ms; e-stop input -> its report of e-stop a
 41 and 72 ms (20 ms debounce + the next frame's reply; two runs). What must follow is what the robot would show: the board's safe
 outputs in its telemetry, the bridge's fault, the controller's safe stop."""
 
-import re
+import signal
 import sys
 import time
 from pathlib import Path
 
 import pytest
+from hil_bag import ns as _ns
+from hil_bag import seal_loss_walk
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from graph_util import run_walk, start_graph, wait_for
+from graph_util import start_graph, wait_for
 from wbrd_bag.bag_reader import read_messages
 from wbrd_bridge.protocol import encode_command, stop_frame
 from wbrd_interfaces.msg import Actuation, BoardState
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "firmware"))
-from boards import QEMU_HIL_ELF, Link, Qemu  # noqa: E402
+from boards import QEMU_HIL_ELF, Link, Qemu, Tiva  # noqa: E402
 
 pytestmark = pytest.mark.graph
 
 
-def _ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def _walk_until_phase_a(tmp_path, board: Qemu):
-    """The hil graph on ``board``'s pty; returns once the gait is in its first phase a."""
+def _walk_until_phase_a(tmp_path, port: str):
+    """The hil graph on the board's serial port ``port``; returns once the gait is in its
+    first phase a."""
     proc = start_graph(
         "hil",
         "--start",
         "--board",
-        board.path,
+        port,
         "--bag-dir",
         str(tmp_path / "bags"),
         log_dir=tmp_path / "logs",
@@ -77,22 +76,31 @@ def _driving_before(states, safe):
     return None
 
 
-def test_qemu_reset_mid_walk_is_a_bridge_fault_with_the_boards_safe_outputs(tmp_path):
-    """A chip reset mid-walk: the board's telemetry shows its power-on state (watchdog, duty 0,
-    pumps holding) and the bridge reports a link fault. (The controller's safe stop is not
-    asserted: the bridge re-arms the board by itself within ~0.12 s, and the controller only
-    sees the watchdog flag if a measurement falls in that window: 1 of 2 runs on 22 Dec 2026.)"""
-    board = Qemu(tmp_path)
+@pytest.mark.parametrize("kind", ["qemu-reset", "tiva-hardfault"])
+def test_a_board_reset_mid_walk_is_a_bridge_fault_with_the_boards_safe_outputs(kind, tmp_path):
+    """A chip reset mid-walk (QEMU: QMP system_reset; the emulated TM4C1294: a HardFault,
+    wbrd_tiva_emu's SIGUSR1, whose handler drives the outputs safe and resets the chip): the
+    board's telemetry shows its power-on state (watchdog, duty 0, pumps holding) and the
+    bridge reports a link fault (and, for the HardFault, the boot frame's fault cause). (The
+    controller's safe stop is not asserted: the bridge re-arms the board by itself within
+    ~0.12 s, and the controller only sees the watchdog flag if a measurement falls in that
+    window: 1 of 2 QEMU runs on 22 Dec 2026.)"""
+    board = Qemu(tmp_path) if kind == "qemu-reset" else Tiva(tmp_path)
     try:
-        proc, log = _walk_until_phase_a(tmp_path, board)
+        proc, log = _walk_until_phase_a(tmp_path, board.path if kind == "qemu-reset" else str(board.link))
         t_reset = time.time()
-        board.qmp("system_reset")
+        if kind == "qemu-reset":
+            board.qmp("system_reset")
+        else:
+            board.proc.send_signal(signal.SIGUSR1)
         out, _ = proc.communicate(timeout=180)
     finally:
         board.close()
     bridge = (tmp_path / "logs" / "wbrd_bridge.log").read_text()
     assert "link fault: board watchdog tripped while commanding" in bridge, out[-3000:]
     assert bridge.count("board reset cause") >= 2  # the walk's start, and the reset
+    if kind == "tiva-hardfault":
+        assert "exception 3: HardFault" in bridge, bridge[-3000:]
     states, acts, modes = _after(tmp_path, t_reset)
 
     def is_safe(s):
@@ -103,7 +111,7 @@ def test_qemu_reset_mid_walk_is_a_bridge_fault_with_the_boards_safe_outputs(tmp_
     ms = (_ns(safe[0].header.stamp) / 1e9 - t_reset) * 1000
     stopped = "safe stop" in log.read_text()
     print(
-        f"QEMU reset -> board reports watchdog, duty 0, pumps holding: {ms:.0f} ms; controller stopped: {stopped}"
+        f"{kind} -> board reports watchdog, duty 0, pumps holding: {ms:.0f} ms; controller stopped: {stopped}"
     )
     n = _driving_before(states, is_safe)
     assert n is not None and n <= REPORTS_BEFORE_SAFE, n
@@ -115,7 +123,7 @@ def test_qemu_reset_mid_walk_is_a_bridge_fault_with_the_boards_safe_outputs(tmp_
 def test_estop_at_the_board_input_stops_the_walk_and_stays_latched_across_reset(tmp_path):
     board = Qemu(tmp_path)
     try:
-        proc, log = _walk_until_phase_a(tmp_path, board)
+        proc, log = _walk_until_phase_a(tmp_path, board.path)
         t_open = time.time()
         board.estop_button(True)  # the e-stop loop opens at the board's input
         out, _ = proc.communicate(timeout=120)
@@ -155,39 +163,8 @@ def test_estop_at_the_board_input_stops_the_walk_and_stays_latched_across_reset(
 def test_seal_loss_through_injected_vacuum_ends_in_a_safe_stop(tmp_path):
     """Weak cups (config/scenarios/seal_loss.yaml) on the QEMU HIL build: the plant's cup
     vacuum reaches the firmware in HIL sensor frames; the FIRMWARE's hysteresis reports the
-    held cup unsealed; the controller stops within two control periods, pumps holding."""
+    held cup unsealed; the controller stops within two control periods, pumps holding.
+    Measured 22 Dec 2026: reported at t = 0.10 s, safe stop at t = 0.15 s (one tick)."""
     assert QEMU_HIL_ELF.exists(), "make -C firmware qemu HIL=1"
-    r = run_walk(
-        "ros2_ws/wbrd_graph.sh",
-        "hil",
-        "--start",
-        "--scenario",
-        "seal_loss",
-        "--board",
-        "qemu",
-        "--firmware",
-        str(QEMU_HIL_ELF),
-        "--bag-dir",
-        str(tmp_path / "bags"),
-        out=tmp_path,
-        timeout=600,
-    )
-    log = (tmp_path / "logs" / "wbrd_controller.log").read_text()
-    assert r.returncode != 0 and "exiting with code 3" in log, r.stderr[-3000:]
-    m = re.search(r"-> safe_stop at t=([0-9.]+): anchor lost", log)
-    assert m, log[-3000:]
-    t_stop = float(m.group(1))
-    states, acts, modes = _after(tmp_path, 0.0)
-    lost = [
-        s
-        for s in states
-        if s.front_pump != s.rear_pump
-        and not (s.front_sealed if s.front_pump else s.rear_sealed)
-        and _ns(s.applied_stamp) > 0
-    ]
-    assert lost, "the firmware never reported the held cup unsealed"
-    t_lost = _ns(lost[0].applied_stamp) / 1e9
+    t_lost, t_stop = seal_loss_walk(tmp_path, "--board", "qemu", "--firmware", str(QEMU_HIL_ELF))
     print(f"seal loss through the HIL firmware: reported at t={t_lost:.2f} s, safe stop at t={t_stop:.2f} s")
-    assert t_stop - t_lost <= 2 * 0.05 + 1e-6, (t_lost, t_stop)
-    assert modes[-1] == "safe_stop"
-    assert list(acts[-1].duty) == [0] * 5 and acts[-1].rear_pump and acts[-1].front_pump

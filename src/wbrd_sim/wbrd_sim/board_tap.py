@@ -35,6 +35,7 @@ talking (a fault, a hang) leaves ``outputs`` at its last report until its teleme
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -50,7 +51,7 @@ import time
 import tty
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import IO, Callable, Dict, List, Optional, Sequence, Tuple
 
 from wbrd_bridge.protocol import Boot, Command, FrameDecoder, Info, Telemetry, encode_hil_sensor, info_request
 from wbrd_bridge.pty_board import AppliedFrame
@@ -75,6 +76,19 @@ def _open_raw(path: str, baud: bool = False) -> int:
         termios.tcsetattr(fd, termios.TCSANOW, attrs)
     os.set_blocking(fd, False)
     return fd
+
+
+def qmp_call(chan: IO[str], cmd: str, **arguments) -> dict:
+    """One QMP command on a QEMU monitor socket's text file; its answer (events between are
+    skipped; an error answer raises RuntimeError)."""
+    chan.write(json.dumps({"execute": cmd, "arguments": arguments}) + "\n")
+    chan.flush()
+    while True:
+        answer = json.loads(chan.readline())
+        if "error" in answer:
+            raise RuntimeError(f"QMP {cmd}: {answer['error']}")
+        if "return" in answer:
+            return answer["return"]
 
 
 class FirmwareBoard:
@@ -157,18 +171,7 @@ class FirmwareBoard:
         """QEMU only: one QMP command (e.g. ``system_reset``), its answer."""
         if self._qmp is None:
             raise RuntimeError(f"{self.spec}: no QMP (QEMU boards only)")
-        self._qmp_file.write(json.dumps({"execute": cmd, "arguments": arguments}) + "\n")
-        self._qmp_file.flush()
-        while True:
-            r = json.loads(self._qmp_file.readline())
-            if "error" in r:
-                raise RuntimeError(f"QMP {cmd}: {r['error']}")
-            if "return" in r:
-                return r["return"]
-
-    def signal(self, sig: int) -> None:
-        if self.proc is not None:
-            self.proc.send_signal(sig)
+        return qmp_call(self._qmp_file, cmd, **arguments)
 
     def close(self) -> None:
         if getattr(self, "fd", None) is not None:
@@ -404,9 +407,8 @@ class BoardTap:
         self._thread.join(2.0)
         if os.path.islink(self.link) and os.readlink(self.link) == self.path:
             os.unlink(self.link)
-        for fd in (self.master, self.slave):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
+        with contextlib.suppress(OSError):
+            os.close(self.master)
+        with contextlib.suppress(OSError):
+            os.close(self.slave)
         self.board.close()

@@ -12,7 +12,8 @@ UART the line runs at 115200 baud (8N1: 87 us a byte), as the real one does
     wbrd_tiva_emu --elf firmware/build/tm4c1294/wbrd_fw.elf --link /tmp/wbrd_tiva
 
 The e-stop loop (PL2, normally closed to GND) starts closed; SIGUSR2 toggles it open /
-closed. ``--dead-crystal`` / ``--pll-never-locks`` start the chip with that clock fault.
+closed; SIGUSR1 forces a HardFault (as a failing instruction would: fault drills, a HIL
+walk's mid-walk fault). ``--dead-crystal`` / ``--pll-never-locks`` start the chip with that clock fault.
 One JSON line on stdout per chip reset (``{"t": chip s, "event": "reset", "resc": bits}``)
 and per fault (``"event": "fault"``)."""
 
@@ -114,6 +115,8 @@ def main(argv: List[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: running.__setitem__(0, False))
     signal.signal(signal.SIGINT, lambda *_: running.__setitem__(0, False))
     signal.signal(signal.SIGUSR2, lambda *_: toggles.__setitem__(0, toggles[0] + 1))
+    hardfaults = [0]
+    signal.signal(signal.SIGUSR1, lambda *_: hardfaults.__setitem__(0, hardfaults[0] + 1))
     faults = 0
     while running[0]:
         while toggles[0]:
@@ -123,6 +126,9 @@ def main(argv: List[str] | None = None) -> int:
             print(
                 json.dumps({"t": round(chip.now, 6), "event": "estop_loop", "open": loop_open[0]}), flush=True
             )
+        if hardfaults[0]:
+            hardfaults[0] -= 1
+            chip.inject_hardfault()
         server.poll()
         while faults < len(chip.faults):
             t, what, pc = chip.faults[faults]
