@@ -69,17 +69,17 @@ def test_a_hil_build_feeds_the_frame_to_its_rules_qemu(tmp_path):
 def test_a_hil_build_feeds_the_frame_to_its_rules_python_core():
     board, dec, now = Board(hil=True), FrameDecoder(), [0.0]
 
-    def send(frame: bytes) -> List[Telemetry]:
+    def feed(frame: bytes) -> List[Telemetry]:
         now[0] += 0.005
         out = [f for r in board.receive(frame, now[0]) for f in dec.feed(r) if isinstance(f, Telemetry)]
         board.tick(now[0])
         return out
 
     def exchange(frame: bytes) -> Telemetry:
-        (t,) = send(frame)
+        (t,) = feed(frame)
         return t
 
     def send_only(frame: bytes) -> None:
-        assert send(frame) == []  # accepted: no answer
+        assert feed(frame) == []  # accepted: no answer
 
     hil_rules(send_only, exchange)
