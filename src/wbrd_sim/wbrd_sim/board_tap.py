@@ -98,6 +98,7 @@ class FirmwareBoard:
         self.spec = spec
         self.proc: Optional[subprocess.Popen] = None
         self._qmp: Optional[socket.socket] = None
+        self._own_dir = workdir is None  # a temporary directory of ours (QMP socket, pty link)
         self._dir = Path(workdir or tempfile.mkdtemp(prefix="wbrd_board."))
         if spec in BOARDS:
             self.image = Path(image) if image else default_image(spec)
@@ -190,6 +191,8 @@ class FirmwareBoard:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait(5)
+        if self._own_dir:
+            shutil.rmtree(self._dir, ignore_errors=True)
 
 
 @dataclass(frozen=True)
