@@ -93,7 +93,7 @@ def test_a_board_reset_mid_walk_is_a_bridge_fault_with_the_boards_safe_outputs(k
     bridge reports a link fault (and, for the HardFault, the boot frame's fault cause). (The
     controller's safe stop is not asserted: the bridge re-arms the board by itself within
     ~0.12 s, and the controller only sees the watchdog flag if a measurement falls in that
-    window: 1 of 2 QEMU runs on 22 Dec 2026.)"""
+    window: it did in 4 of 5 QEMU runs on 22 Dec 2026.)"""
     board = Qemu(tmp_path) if kind == "qemu-reset" else Tiva(tmp_path)
     try:
         proc, log = _walk_until_phase_a(tmp_path, board.path if kind == "qemu-reset" else str(board.link))
