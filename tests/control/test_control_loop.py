@@ -122,3 +122,18 @@ def test_the_stale_watchdog_between_measurements_decides_the_exit():
     assert not loop.check_stale(limit / 2) and loop.exit is None
     assert loop.check_stale(limit + 0.1)
     assert loop.exit is not None and loop.exit.code == 3 and "stale" in loop.exit.reason
+
+
+def test_a_board_alarm_on_a_repeated_measurement_is_a_safe_stop_at_once():
+    """A twin waiting for a board that reset re-sends its measurement (same stamp): the board's
+    alarm reported meanwhile stops the gait on that repeat, duty 0 with both pumps holding,
+    instead of the previous answer again."""
+    loop = make()
+    loop.tick(0.0, Y0, sealed=(True, True), steady=0.0)
+    b = loop.tick(PERIOD, Y0, sealed=(True, True), steady=PERIOD)
+    assert b.mode.is_phase
+    again = loop.tick(PERIOD, Y0, sealed=(True, True), alarm="watchdog", steady=2 * PERIOD)
+    assert again.mode is SupervisorState.SAFE_STOP and not again.repeated
+    assert np.all(again.duty == 0) and again.pumps == (1, 1)
+    assert [e.reason for e in again.events] == ["the board reports watchdog"]
+    assert loop.exit is not None and loop.exit.code == EXIT_SAFE_STOP

@@ -76,13 +76,9 @@ def _driving_before(states, safe):
     return None
 
 
-# "tiva-hardfault" joins once wbrd_bridge logs a boot frame from two call sites: today
-# `(log.warning if boot.alarming else log.info)(...)` in bridge_node._on_boot raises rclpy's
-# "Logger severity cannot be changed between calls" at the first alarming boot after an info
-# one (power-on, then the fault) and the bridge exits 1. With that one-line fix (if/else)
-# it passed on 22 Dec 2026: HardFault -> board reports its safe outputs 21 ms later, the
-# bridge's link fault, the controller's safe stop.
-RESET_KINDS = ["qemu-reset"]
+# (The HardFault case once crashed the bridge: rclpy refused its boot-frame log call changing
+# severity between calls, power-on then fault; the bridge now logs them from two sites.)
+RESET_KINDS = ["qemu-reset", "tiva-hardfault"]
 
 
 @pytest.mark.parametrize("kind", RESET_KINDS)
@@ -90,10 +86,11 @@ def test_a_board_reset_mid_walk_is_a_bridge_fault_with_the_boards_safe_outputs(k
     """A chip reset mid-walk (QEMU: QMP system_reset; the emulated TM4C1294: a HardFault,
     wbrd_tiva_emu's SIGUSR1, whose handler drives the outputs safe and resets the chip): the
     board's telemetry shows its power-on state (watchdog, duty 0, pumps holding) and the
-    bridge reports a link fault (and, for the HardFault, the boot frame's fault cause). (The
-    controller's safe stop is not asserted: the bridge re-arms the board by itself within
-    ~0.12 s, and the controller only sees the watchdog flag if a measurement falls in that
-    window: it did in 4 of 5 QEMU runs on 22 Dec 2026.)"""
+    bridge reports a link fault (and, for the HardFault, the boot frame's fault cause), and the
+    controller safe-stops. (The bridge re-arms a reset board by itself within ~0.12 s: the
+    controller saw its watchdog flag in 4 of 5 QEMU runs on 22 Dec 2026 while it read only the
+    last board report at each measurement; it now counts every alarm reported since the last
+    measurement.)"""
     board = Qemu(tmp_path) if kind == "qemu-reset" else Tiva(tmp_path)
     try:
         proc, log = _walk_until_phase_a(tmp_path, board.path if kind == "qemu-reset" else str(board.link))
@@ -124,9 +121,8 @@ def test_a_board_reset_mid_walk_is_a_bridge_fault_with_the_boards_safe_outputs(k
     )
     n = _driving_before(states, is_safe)
     assert n is not None and n <= REPORTS_BEFORE_SAFE, n
-    if stopped:
-        assert modes[-1] == "safe_stop"
-        assert list(acts[-1].duty) == [0] * 5 and acts[-1].rear_pump and acts[-1].front_pump
+    assert stopped and modes[-1] == "safe_stop", log.read_text()[-2000:]
+    assert list(acts[-1].duty) == [0] * 5 and acts[-1].rear_pump and acts[-1].front_pump
 
 
 def test_estop_at_the_board_input_stops_the_walk_and_stays_latched_across_reset(tmp_path):

@@ -8,7 +8,9 @@ and does, in this order, everything the node's ``joint_states`` callback used to
 
 1. a measurement with the stamp of the one just answered (a twin re-sending what it did not
    see answered) gets the same answer again, with no second step (the observer must not see
-   dt = 0); a valid one still tells the stale-measurement watchdog the sensor is alive;
+   dt = 0); a valid one still tells the stale-measurement watchdog the sensor is alive; a
+   board alarm reported meanwhile is still a safe stop at once (a twin waiting for a board
+   that reset re-sends its measurement: the alarm must not wait for a new one);
 2. auto start (``auto_start``): the gait is requested on the first all-finite measurement;
 3. the board's alarms while a gait runs are a safe stop at this measurement;
 4. the anchor check (a held cup not sealed: safe stop, :meth:`Supervisor.check_anchor`);
@@ -132,6 +134,20 @@ class ControllerLoop:
             self.repeated += 1
             if finite:
                 sup.last_valid_steady = _steady(steady)  # the sensor is alive
+            if sup.active and alarm:  # the board's alarm stops the gait even on a repeat
+                ntr = len(sup.transitions)
+                sup.fault(t, f"the board reports {alarm}")
+                stop = Tick(
+                    t,
+                    np.zeros(contract.N_JOINTS),
+                    tuple(int(v) for v in sup.pumps),
+                    sup.state,
+                    None,
+                    tuple(sup.transitions[ntr:]),
+                )
+                self.last = stop
+                self.decide_exit()
+                return stop
             return Tick(t, self.last.duty, self.last.pumps, sup.state, None, (), repeated=True)
         self._last_t = t
         if finite:
