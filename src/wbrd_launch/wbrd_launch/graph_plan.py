@@ -53,6 +53,7 @@ class GraphOptions:
     port: Optional[str] = None  # hw: the TIVA board's serial port
     board: Optional[str] = None  # hil: the firmware board (qemu | tm4c-emu | a serial device)
     firmware: Optional[str] = None  # hil --board qemu | tm4c-emu: the ELF (e.g. a HIL=1 build)
+    bringup: bool = False  # hil: no controller, no bridge: wbrd_bringup drives --port
     video_device: Optional[str] = None  # hw: V4L2 camera
     start: bool = False  # hw: start the gait on the first valid measurement
     bag: Optional[str] = None  # replay: bag folder
@@ -212,6 +213,7 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                     lambda o: (
                         _controller(o) + _armed_start(o) + [f"exit_when_done:={_flag(o.exit_when_done)}"]
                     ),
+                    when=lambda o: not o.bringup,
                 ),
                 NodeRule("wbrd_camera", lambda o: ["source:=topic"]),
                 # the twin before the bridge: it creates the pty the bridge opens (which waits for it)
@@ -227,9 +229,12 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                 ),
                 # the bridge judges actuation ages against the stamps' time base: the twin's
                 # sim time (/clock), see wbrd_bridge/admission.py
+                # --bringup: no bridge; wbrd_bringup, run by the user, drives --port (one program
+                # per port), as on the robot
                 NodeRule(
                     "wbrd_bridge",
                     lambda o: _opt("port", o.port) + ["open_timeout:=60.0", "use_sim_time:=true"],
+                    when=lambda o: not o.bringup,
                 ),
             ),
             ends_run=("wbrd_controller",),

@@ -69,6 +69,8 @@ options:
                               twin the plant, applying what the board reports it applied
   --firmware ELF              hil --board qemu|tm4c-emu: the image it runs (default
                               firmware/build/<target>/; a HIL=1 build gets the twin's cup vacuum)
+  --bringup                   hil: the twin (and --board) with the camera node, no controller and
+                              no bridge: run wbrd_bringup --port PORT against it, as on the robot
   --video-device DEV          hw: V4L2 camera (default: config/vision.yaml)
   --start                     hw, hil: arm and start the gait at the first measurement where the
                               arm preconditions hold (otherwise: wbrd_ctl arm, then wbrd_ctl start)
@@ -144,7 +146,7 @@ _VALUED = (
     "--duration",
     "--log-dir",
 )
-_FLAGS = ("--realtime", "--start", "--no-record", "--no-exit-when-done", "--dry-run")
+_FLAGS = ("--realtime", "--start", "--no-record", "--no-exit-when-done", "--dry-run", "--bringup")
 # replay and Foxglove options (repeatable ones collect into a list)
 _VALUED += ("--start-offset", "--play-duration", "--topics", "--exclude", "--foxglove-port")
 _REPEATED = ("--remap", "--wait-for")
@@ -237,6 +239,8 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
             raise UsageError("--firmware goes with --board qemu or tm4c-emu")
         if not os.path.isfile(firmware):
             raise UsageError(f"firmware image '{firmware}' does not exist")
+    if "--bringup" in flags and mode != "hil":
+        raise UsageError("--bringup is a hil option")
     if mode == "hil" and not port:
         port = os.path.join(tempfile.gettempdir(), f"wbrd_hil.{os.getpid()}.tiva")
     if mode == "replay":
@@ -271,6 +275,7 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
         port=port,
         video_device=val.get("--video-device"),
         board=board,
+        bringup="--bringup" in flags,
         firmware=_abs(firmware),
         start="--start" in flags,
         bag=_abs(bag),
