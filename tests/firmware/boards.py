@@ -44,11 +44,13 @@ from wbrd_bridge.protocol import (
     make_frame,
     stop_frame,
 )
+from wbrd_sim.board_tap import qmp_call
 
 FIRMWARE = ROOT / "firmware"
 QEMU_ELF = FIRMWARE / "build" / "lm3s6965" / "wbrd_fw.elf"
 HOST_DECODE = FIRMWARE / "build" / "host" / "wbrd_decode"
 TM4C_ELF = FIRMWARE / "build" / "tm4c1294" / "wbrd_fw.elf"
+QEMU_HIL_ELF = FIRMWARE / "build" / "lm3s6965-hil" / "wbrd_fw.elf"  # make -C firmware qemu HIL=1
 
 # The QEMU image's test frame (firmware/core/frame.h, WBRD_TEST_HOOKS; absent from the TM4C1294
 # image): sync, 0x7E, op, 32-bit big-endian argument, CRC.
@@ -229,7 +231,8 @@ class Qemu:
 
     def __init__(self, tmp: Path, icount: Optional[str] = None):
         need(shutil.which("qemu-system-arm") is not None, "qemu-system-arm not installed")
-        need(QEMU_ELF.exists(), f"{QEMU_ELF} not built")
+        assert self.image is not None
+        need(self.image.exists(), f"{self.image} not built")
         sock = tmp / f"qmp{next(self._instances)}.sock"
         self.proc = subprocess.Popen(
             [
@@ -238,7 +241,7 @@ class Qemu:
                 "lm3s6965evb",
                 "-nographic",
                 "-kernel",
-                str(QEMU_ELF),
+                str(self.image),
                 "-serial",
                 "pty",
                 "-monitor",
@@ -277,14 +280,7 @@ class Qemu:
 
     def qmp(self, cmd: str, **arguments) -> dict:
         """One QMP command; its answer (events in between are skipped)."""
-        self._qmp.write(json.dumps({"execute": cmd, "arguments": arguments}) + "\n")
-        self._qmp.flush()
-        while True:
-            r = json.loads(self._qmp.readline())
-            if "error" in r:
-                raise AssertionError(f"QMP {cmd}: {r['error']}")
-            if "return" in r:
-                return r["return"]
+        return qmp_call(self._qmp, cmd, **arguments)
 
     def estop_button(self, pressed: bool) -> None:
         ctrl = {"type": "qcode", "data": "ctrl"}

@@ -8,7 +8,8 @@ node table, the namespace, the parameter-file order and the scenario lookup have
 A *graph mode* (run kind) is what the graph stands for: ``sim`` (the pybullet twin stands in
 for the robot and the camera), ``hw`` (the real robot through the bridge), ``hil`` (the hw
 graph with the twin behind the serial link as robot + board: ``wbrd_sim`` serves the board
-protocol on a pty at ``--port`` and the bridge drives it) or ``replay`` (a recorded bag
+protocol on a pty at ``--port`` and the bridge drives it; with ``--board`` the board is the
+firmware, in QEMU, under the TM4C1294 emulator or a LaunchPad, and the twin taps the link) or ``replay`` (a recorded bag
 played back). It is not the controller's supervisor mode (``contract.MODES``).
 
 Each node runs as::
@@ -50,6 +51,9 @@ class GraphOptions:
     realtime: bool = False  # sim: real_time_factor 1
     exit_when_done: bool = True  # sim: the controller exits 0 after its cycles
     port: Optional[str] = None  # hw: the TIVA board's serial port
+    board: Optional[str] = None  # hil: the firmware board (qemu | tm4c-emu | a serial device)
+    firmware: Optional[str] = None  # hil --board qemu | tm4c-emu: the ELF (e.g. a HIL=1 build)
+    bringup: bool = False  # hil: no controller, no bridge: wbrd_bringup drives --port
     video_device: Optional[str] = None  # hw: V4L2 camera
     calibration_file: Optional[str] = None  # hw: the rig's camera calibration (None: none found)
     frames_every: Optional[int] = None  # hw, hil: camera frames into the bag (config/vision.yaml)
@@ -216,6 +220,7 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                     lambda o: (
                         _controller(o) + _armed_start(o) + [f"exit_when_done:={_flag(o.exit_when_done)}"]
                     ),
+                    when=lambda o: not o.bringup,
                 ),
                 NodeRule("wbrd_camera", lambda o: ["source:=topic"] + _opt("frames_every", o.frames_every)),
                 # the twin before the bridge: it creates the pty the bridge opens (which waits for it)
@@ -223,11 +228,21 @@ GRAPH_MODES: Dict[str, GraphMode] = {
                     "wbrd_sim",
                     lambda o: (
                         ["measurement:=image", f"hil.link:={o.port}"]
+                        + _str("hil.board", o.board)
+                        + _str("hil.firmware", o.firmware)
                         + (["real_time_factor:=1.0"] if o.realtime else [])
                         + _opt("scenario", o.scenario)
                     ),
                 ),
-                NodeRule("wbrd_bridge", lambda o: _opt("port", o.port) + ["open_timeout:=60.0"]),
+                # the bridge judges actuation ages against the stamps' time base: the twin's
+                # sim time (/clock), see wbrd_bridge/admission.py
+                # --bringup: no bridge; wbrd_bringup, run by the user, drives --port (one program
+                # per port), as on the robot
+                NodeRule(
+                    "wbrd_bridge",
+                    lambda o: _opt("port", o.port) + ["open_timeout:=60.0", "use_sim_time:=true"],
+                    when=lambda o: not o.bringup,
+                ),
             ),
             ends_run=("wbrd_controller",),
         ),

@@ -64,6 +64,13 @@ options:
   --port DEV                  hw: serial port of the TIVA board (required in hw mode, but not
                               checked by --dry-run: config/bridge.yaml's port is printed then);
                               hil: where the twin links its pty (default: a fresh /tmp path)
+  --board qemu|tm4c-emu|DEV   hil: the board is the firmware (QEMU lm3s6965evb image, the TM4C1294
+                              image under wbrd_tiva_emu, or a LaunchPad's serial port) and the
+                              twin the plant, applying what the board reports it applied
+  --firmware ELF              hil --board qemu|tm4c-emu: the image it runs (default
+                              firmware/build/<target>/; a HIL=1 build gets the twin's cup vacuum)
+  --bringup                   hil: the twin (and --board) with the camera node, no controller and
+                              no bridge: run wbrd_bringup --port PORT against it, as on the robot
   --video-device DEV          hw: V4L2 camera (default: config/vision.yaml)
   --start                     hw, hil: arm and start the gait at the first measurement where the
                               arm preconditions hold (otherwise: wbrd_ctl arm, then wbrd_ctl start)
@@ -128,6 +135,8 @@ _VALUED = (
     "--measurement",
     "--port",
     "--video-device",
+    "--board",
+    "--firmware",
     "--bag",
     "--rate",
     "--params",
@@ -137,7 +146,7 @@ _VALUED = (
     "--duration",
     "--log-dir",
 )
-_FLAGS = ("--realtime", "--start", "--no-record", "--no-exit-when-done", "--dry-run")
+_FLAGS = ("--realtime", "--start", "--no-record", "--no-exit-when-done", "--dry-run", "--bringup")
 # replay and Foxglove options (repeatable ones collect into a list)
 _VALUED += ("--start-offset", "--play-duration", "--topics", "--exclude", "--foxglove-port")
 _REPEATED = ("--remap", "--wait-for")
@@ -218,6 +227,20 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
             raise UsageError("hw mode needs --port DEV (the TIVA board's serial port)")
         if not os.path.exists(port):
             raise UsageError(f"serial port '{port}' does not exist")
+    board = val.get("--board")
+    if board is not None:
+        if mode != "hil":
+            raise UsageError("--board is a hil option")
+        if board not in ("qemu", "tm4c-emu") and not os.path.exists(board):
+            raise UsageError(f"--board must be qemu, tm4c-emu or a serial port ('{board}' does not exist)")
+    firmware = val.get("--firmware")
+    if firmware is not None:
+        if board not in ("qemu", "tm4c-emu"):
+            raise UsageError("--firmware goes with --board qemu or tm4c-emu")
+        if not os.path.isfile(firmware):
+            raise UsageError(f"firmware image '{firmware}' does not exist")
+    if "--bringup" in flags and mode != "hil":
+        raise UsageError("--bringup is a hil option")
     if mode == "hil" and not port:
         port = os.path.join(tempfile.gettempdir(), f"wbrd_hil.{os.getpid()}.tiva")
     if mode == "replay":
@@ -251,6 +274,9 @@ def _validate(mode, val, params, flags, env) -> RunSettings:
         exit_when_done="--no-exit-when-done" not in flags,
         port=port,
         video_device=val.get("--video-device"),
+        board=board,
+        bringup="--bringup" in flags,
+        firmware=_abs(firmware),
         start="--start" in flags,
         bag=_abs(bag),
         rate=float(rate) if rate else None,

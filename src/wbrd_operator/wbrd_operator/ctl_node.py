@@ -37,6 +37,14 @@ from wbrd_common.operator import OPERATIONS
 
 from . import status as st
 
+
+def reset_text(cause: int) -> str:
+    """The board's reset-cause bits in words (``wbrd_bridge.protocol.RESET_NAMES``)."""
+    from wbrd_bridge.protocol import RESET_NAMES
+
+    return ", ".join(name for bit, name in RESET_NAMES.items() if cause & bit)
+
+
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 COMMANDS = ("status", "watch", *OPERATIONS, "params")
 
@@ -56,6 +64,12 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--timeout", type=float, default=1.5, help="s to find the graph / per service call (default 1.5)"
+    )
+    p.add_argument(
+        "--wait",
+        type=float,
+        default=0.0,
+        help="s to wait for a graph that is still starting (default 0: only --timeout)",
     )
     p.add_argument("--period", type=float, default=0.5, help="watch: s between lines (default 0.5)")
     p.add_argument("--count", type=int, default=0, help="watch: stop after N lines (default: until Ctrl-C)")
@@ -128,6 +142,9 @@ class Console:
             fault=bool(m.fault),
             frame_errors=int(m.frame_errors),
             rejected=int(m.rejected_frames),
+            duty_cap=int(m.duty_cap),
+            vacuum_saturated=bool(m.vacuum_saturated),
+            reset_cause=reset_text(int(m.reset_cause)),
         )
 
     def _on_diag(self, msg) -> None:
@@ -252,7 +269,7 @@ def run(args) -> int:
     _dds_env(domain)
     con = Console(domain, args.namespace)
     try:
-        nodes = con.find_graph(args.timeout)
+        nodes = con.find_graph(max(args.timeout, args.wait))
         if not nodes:
             msg = st.no_graph(domain, con.namespace)
             print(f"error: {msg}", file=sys.stderr)
