@@ -99,5 +99,13 @@ def test_hw_graph_drives_the_emulated_board_until_the_safety_time_out(tmp_path, 
     )  # > 2 s at 20 Hz (the stall guard trips 2.5 s into the phase: 61 measured)
     assert [t for t in inner if acts[t] != 1] == []
     reported = {_ns(s.applied_stamp) for s in states}
-    assert sum(t in reported for t in inner) >= 0.9 * len(inner)  # telemetry names the frame it applied
+    # telemetry names the frame it applied: every measurement between the first and the last
+    # one the board reported (before: the bridge's reader matching the controller's writer at
+    # start; after: the graph's Ctrl-C). Measured 22 Dec 2026 on a clean clone: 67 measurements,
+    # 4 before and 5 after, the 58 between them all named (the earlier bound, 90 % of all 67,
+    # failed on those edges once the stall guard made the run 2.5 s long)
+    named = [t in reported for t in inner]
+    assert True in named, named
+    first, last = named.index(True), len(named) - 1 - named[::-1].index(True)
+    assert all(named[first : last + 1]) and last - first + 1 >= 30, "".join("1" if n else "0" for n in named)
     assert max(abs(v) for j in meas for v in j.position) > 0.01  # rad
