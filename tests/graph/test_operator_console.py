@@ -133,7 +133,9 @@ def test_the_console_drives_a_walk_in_hil(tmp_path):
         assert watch.returncode == 0 and len(lines) == 3, watch.stdout + watch.stderr
         assert all(line.startswith("mode ") and "| e-stop off |" in line for line in lines), lines
         g.spin_until(lambda: "switching" in g.modes, 120, "a phase completed (mode switching)")
-        assert max(g.advance) > 0.02, g.advance[-1]
+        # the harness reads its topics one callback at a time: the twin's advance of that phase
+        # can still be queued behind the mode that says it ended
+        g.spin_until(lambda: max(g.advance) > 0.02, 30, "the twin advancing 2 cm")
         g.spin_until(lambda: g.modes[-1] in ("a", "b"), 60, "the next phase")
         assert any(any(s.duty) for _, s in g.boards[-40:]), "the board is driving"
         # --- e-stop mid-walk: duty 0 at the board, latched
