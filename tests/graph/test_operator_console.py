@@ -97,11 +97,18 @@ def test_the_console_drives_a_walk_in_hil(tmp_path):
         g.spin_until(lambda: len(g.boards) > 20 and g.modes, 120, "the hil graph up (board reports, mode)")
         d = g.domain
         # --- status while idle
-        rc, st, err = ctl(d, "status")
-        assert rc == 0, err
-        assert {"wbrd_controller", "wbrd_bridge", "wbrd_sim", "wbrd_camera", "wbrd_recorder"} <= set(
-            st["nodes"]
-        ), st
+        # a fresh console process sees the graph's processes as DDS discovers them: the ones
+        # that must be there (controller, bridge) at once, the others (camera, twin) may come
+        # a moment later
+        want = {"wbrd_controller", "wbrd_bridge", "wbrd_sim", "wbrd_camera", "wbrd_recorder"}
+        seen: list = []
+
+        def status_sees_all() -> bool:
+            seen[:] = [ctl(d, "status")]
+            return seen[0][0] == 0 and want <= set(seen[0][1].get("nodes", ()))
+
+        wait_for(status_sees_all, 60, what="wbrd_ctl status naming every node")
+        rc, st, err = seen[0]
         assert st["mode"] == "idle" and not st["armed"] and st["estop"] == "released"
         assert st["link"].startswith("OK") and st["board"]["sealed"] == [True, True]
         assert all(v > 25 for v in st["board"]["vacuum_kpa"]) and st["board"]["duty"] == [0] * 5
