@@ -23,8 +23,7 @@ def scenarios_dir(config: Optional[os.PathLike | str] = None) -> Path:
 
 def scenario_names(config: Optional[os.PathLike | str] = None) -> List[str]:
     """The bare names available in ``config/scenarios/`` (file names without ``.yaml``)."""
-    folder = scenarios_dir(config)
-    return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
+    return _names(scenarios_dir(config))
 
 
 def resolve_scenario(scenario: str, config: Optional[os.PathLike | str] = None) -> Path:
@@ -39,7 +38,11 @@ def profiles_dir(config: Optional[os.PathLike | str] = None) -> Path:
 
 
 def profile_names(config: Optional[os.PathLike | str] = None) -> List[str]:
-    folder = profiles_dir(config)
+    """The bare names available in ``config/profiles/``."""
+    return _names(profiles_dir(config))
+
+
+def _names(folder: Path) -> List[str]:
     return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
 
 
@@ -55,7 +58,7 @@ def _resolve(kind: str, name: str, folder: Path) -> Path:
     for cand in (folder / name, folder / f"{name}.yaml"):
         if cand.is_file():
             return cand
-    names = sorted(f.stem for f in folder.glob("*.yaml")) if folder.is_dir() else []
+    names = _names(folder)
     raise ConfigError(
         f"{kind} file not found: '{name}' is neither a file nor a name in {folder}/ "
         f"(known: {', '.join(names) or 'none'})"
